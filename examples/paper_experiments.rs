@@ -15,8 +15,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use ucm::plot::{plot_overlay, plot_planar_run};
 use ucm::robots::output::{markdown_table, summary_table, write_csv, write_metrics_json};
-use ucm::robots::plot::{plot_overlay, plot_planar_run};
 use ucm::robots::record::RunRecord;
 use ucm::robots::scenario::{ForceFeed, Scenario, ScenarioOptions, run_scenario};
 

@@ -4,12 +4,14 @@
 use std::path::PathBuf;
 
 use serde_json::json;
+use ucm_plot as plot;
 use ucm_robots::arm::{ArmOptions, ArmScenario, run_arm_scenario};
+use ucm_robots::output;
 use ucm_robots::record::RunRecord;
 use ucm_robots::scenario::{
     ForceFeed, Scenario, ScenarioOptions, TorqueLimit, run_scenario, tuned_params,
 };
-use ucm_robots::{output, plot};
+use ucm_robots::sim::Supervision;
 
 use crate::CliError;
 
@@ -79,6 +81,11 @@ pub struct Args {
     /// by `ucm identify`) instead of the plant model. Pantograph scenarios only.
     #[arg(long, value_name = "MODEL.json")]
     pub model: Option<PathBuf>,
+    /// Run the bare controller, without the supervisor (`ucm_core::Supervisor`: watchdog,
+    /// contact-force and free-motion speed faults), for comparison. By default every run is
+    /// supervised and its latched faults are listed (`supervisor_faults` in the JSON).
+    #[arg(long)]
+    pub no_supervisor: bool,
 }
 
 fn finite(name: &str, v: Option<f64>) -> Result<Option<f64>, CliError> {
@@ -164,6 +171,9 @@ fn pantograph(scenario: Scenario, a: &Args) -> Result<RunRecord, CliError> {
         }
         o.duration = Some(d);
     }
+    if a.no_supervisor {
+        o.supervisor = Supervision::Off;
+    }
     o.params = Some(if a.table1 {
         ucm_core::UmcParams::paper_table1()
     } else {
@@ -196,7 +206,8 @@ fn pantograph(scenario: Scenario, a: &Args) -> Result<RunRecord, CliError> {
         dynamics,
         params.clone(),
         "umc (identified model)",
-    )?;
+    )?
+    .supervised(o.supervisor.limits(scenario.safety_limits()))?;
     Ok(ucm_robots::scenario::run_with(
         &scenario,
         &o,
@@ -235,6 +246,9 @@ fn arm(scenario: ArmScenario, a: &Args) -> Result<RunRecord, CliError> {
         seed: a.seed,
         ..ArmOptions::default()
     };
+    if a.no_supervisor {
+        o.supervisor = Supervision::Off;
+    }
     if let Some(s) = finite("ft-noise", a.ft_noise)? {
         if s < 0.0 {
             return Err(CliError(format!("--ft-noise must be >= 0, got {s}")));
@@ -268,11 +282,16 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         if planar {
             plot::plot_planar_run(&rec, &stem)?;
         } else {
-            let f = ["fx", "fy", "fz"]
+            // The force axis of the arm's task: the one that leaves position mode most.
+            let axis = ["x", "y", "z"]
                 .into_iter()
-                .find(|c| rec.column(&format!("{c}_ref")).is_some())
-                .unwrap_or("fz");
-            plot::plot_timeseries(&rec, &["x", "y", "z", f, "mode"], &stem)?;
+                .max_by_key(|a| {
+                    rec.column(&format!("mode_{a}"))
+                        .map_or(0, |m| m.iter().filter(|v| **v != 0.0).count())
+                })
+                .unwrap_or("z");
+            let (f, mode) = (format!("f{axis}"), format!("mode_{axis}"));
+            plot::plot_timeseries(&rec, &["x", "y", "z", &f, &mode], &stem)?;
         }
         if !a.json {
             eprintln!("wrote {}.{{csv,json,png,svg}}", stem.display());
@@ -297,10 +316,18 @@ pub fn run(a: &Args) -> Result<(), CliError> {
             "controller": rec.controller,
             "force_source": rec.force_source,
             "metrics": metrics,
+            "supervised": rec.supervised,
+            "supervisor_faults": rec.supervisor_faults,
         });
         println!("{obj}");
     } else {
         println!("{}", output::summary_table(&[&rec]));
+        for f in &rec.supervisor_faults {
+            println!(
+                "supervisor fault at {:.4} s: {} ({})",
+                f.time_s, f.kind, f.detail
+            );
+        }
     }
     Ok(())
 }

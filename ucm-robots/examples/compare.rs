@@ -8,10 +8,10 @@
 
 use std::path::PathBuf;
 
+use ucm_plot::plot_overlay;
 use ucm_robots::arm::{ArmOptions, ArmScenario, run_arm_scenario, run_arm_with};
 use ucm_robots::baselines::{BaselineKind, arm_baseline, pantograph_baseline};
 use ucm_robots::output::markdown_table;
-use ucm_robots::plot::plot_overlay;
 use ucm_robots::record::RunRecord;
 use ucm_robots::scenario::{ForceFeed, Scenario, ScenarioOptions, run_scenario, run_with};
 
@@ -114,20 +114,24 @@ fn print_table(name: &str, runs: &[RunRecord]) {
     println!();
 }
 
-/// The Panda record with `z`/`fz` in the `y`/`fy` columns (and the force-axis mode and
-/// reference in `mode_y`, `fy_ref_*`) so that `plot_overlay` can draw it.
+/// The Panda record with the z columns (`z`, `z_ref`, `fz`, `fz_used`, `fz_ref_*`, `mode_z`)
+/// in the y columns so that `plot_overlay` can draw it.
 fn panda_as_planar(r: &RunRecord) -> RunRecord {
     let mut p = r.clone();
-    let col = |n: &str| r.column(n).map(<[f64]>::to_vec).unwrap_or_default();
-    let len = r.time.len();
-    p.columns.insert("y".into(), col("z"));
-    p.columns.insert("y_ref".into(), col("z_ref"));
-    p.columns.insert("fy".into(), col("fz"));
-    p.columns.insert("mode_y".into(), col("mode"));
-    let fref = col("fz_ref");
-    p.columns.insert("fy_ref_neg".into(), fref.clone());
-    p.columns.insert("fy_ref_pos".into(), vec![f64::NAN; len]);
-    p.columns.insert("mode_x".into(), vec![0.0; len]);
+    for (to, from) in [
+        ("y", "z"),
+        ("y_ref", "z_ref"),
+        ("fy", "fz"),
+        ("fy_used", "fz_used"),
+        ("fy_meas", "fz_meas"),
+        ("fy_ref_pos", "fz_ref_pos"),
+        ("fy_ref_neg", "fz_ref_neg"),
+        ("mode_y", "mode_z"),
+    ] {
+        if let Some(c) = r.column(from) {
+            p.columns.insert(to.into(), c.to_vec());
+        }
+    }
     p.obstacle.clear();
     p
 }

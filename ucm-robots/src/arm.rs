@@ -1,10 +1,10 @@
 //! URDF arms in simulation: the planar 2-link arm, the Franka Panda and the UR5, each with an
 //! example task, controlled by the same `ucm_core::Umc` as the pantograph.
 //!
-//! Plant: the rigid-body dynamics of the URDF (`ucm_kinematics::ChainDynamics`: RNEA + CRBA
-//! from the URDF inertials, gravity −9.81 m/s² along base z, the URDF `<dynamics>` friction),
-//! integrated with semi-implicit Euler substeps; the contact force at the tool point enters
-//! through `J_vᵀ`. Sensors: joint encoders (quantised), a filtered-difference velocity
+//! Plant ([`ArmPlant`]): the rigid-body dynamics of the URDF (`ucm_kinematics::ChainDynamics`:
+//! RNEA + CRBA from the URDF inertials, gravity −9.81 m/s² along base z, the URDF
+//! `<dynamics>` friction), integrated by RK4 substeps in the same loop as the pantograph
+//! ([`crate::sim::run_loop`]); the contact force at the tool point enters through `J_vᵀ`. Sensors: joint encoders (quantised), a filtered-difference velocity
 //! estimate, and a 6-axis F/T sensor model at the tool ([`crate::sensors::ForceSensor`]).
 //!
 //! The controller: a `Umc` on a URDF task ([`ucm_kinematics::Axes`] for the planar arm,
@@ -13,14 +13,19 @@
 //! (which seeds the DOB), and the null-space posture task on the redundant Panda.
 
 use ucm_core::nalgebra::DMatrix;
-use ucm_core::{Kinematics, Umc, UmcParams};
+use ucm_core::{Kinematics, SafetyLimits, Umc, UmcParams};
 use ucm_kinematics::{
     Axes, Axis, ChainDynamics, Frame, ModelInertia, ModelTorque, Pose6, SerialChain, UrdfModel,
 };
 
 use crate::environment::{ContactParams, Obstacle, Shape};
 use crate::record::RunRecord;
-use crate::sensors::{Encoder, ForceSensor, ForceSensorParams};
+use crate::sensors::{Encoder, ForceSensor, ForceSensorParams, JointSensors};
+use crate::sim::{
+    Bounds, ForceFeed, Guarded, LoopConfig, LoopSensors, Plant, PlantFault, RefSample,
+    ReferenceSource, Sensed, StepInfo, Supervision, TaskController, default_safety_limits,
+    run_loop,
+};
 
 /// The planar 2-link arm shipped in `ucm-robots/models/planar2.urdf`.
 pub const PLANAR2_URDF: &str = include_str!("../models/planar2.urdf");
@@ -39,6 +44,25 @@ pub enum ArmError {
     /// The controller parameters were rejected.
     #[error("controller parameters: {0}")]
     Params(#[from] ucm_core::ParamError),
+    /// A vector has the wrong length for the robot.
+    #[error("`{what}` has {got} entries, the robot {expected} joints")]
+    Length {
+        /// Which vector.
+        what: &'static str,
+        /// Joints of the robot.
+        expected: usize,
+        /// Entries given.
+        got: usize,
+    },
+    /// The task kinematics cannot be evaluated at the scenario's initial configuration.
+    #[error("the task kinematics failed at the initial configuration q0")]
+    Kinematics,
+    /// An option is out of range.
+    #[error("option `{field}` out of range")]
+    Option {
+        /// The option.
+        field: &'static str,
+    },
 }
 
 /// Which task the controller runs.
@@ -66,8 +90,25 @@ pub struct ArmReference {
     pub f_neg: Vec<f64>,
 }
 
-/// A reference generator: time (s) and the initial task coordinates → references.
-pub type ReferenceFn = fn(f64, &[f64]) -> ArmReference;
+/// A reference generator: time (s) and the initial task coordinates → references, written into
+/// a sample sized for the task (allocation-free). `RefSample::position` is the tool position
+/// the reference stands for (its first three coordinates).
+pub type ReferenceFn = fn(f64, &[f64], &mut RefSample);
+
+impl ArmReference {
+    /// The reference as an owned value (convenient; the loop uses [`ReferenceFn`] in place).
+    pub fn at(f: ReferenceFn, t: f64, x0: &[f64], m: usize) -> Self {
+        let mut r = RefSample::new(x0.len(), m);
+        f(t, x0, &mut r);
+        Self {
+            x: r.x,
+            xd: r.xd,
+            xdd: r.xdd,
+            f_pos: r.f_pos,
+            f_neg: r.f_neg,
+        }
+    }
+}
 
 /// An example application on a URDF arm.
 #[derive(Clone, Debug)]
@@ -136,16 +177,19 @@ fn ur5_params(dof: usize, task: usize) -> UmcParams {
     p
 }
 
-fn hold_pose(x0: &[f64], p: [f64; 3], v: [f64; 3], a: [f64; 3], f: [f64; 6]) -> ArmReference {
-    let mut x = x0.to_vec();
-    x[..3].copy_from_slice(&p);
-    ArmReference {
-        x,
-        xd: vec![v[0], v[1], v[2], 0.0, 0.0, 0.0],
-        xdd: vec![a[0], a[1], a[2], 0.0, 0.0, 0.0],
-        f_pos: f.to_vec(),
-        f_neg: f.iter().map(|v| -v).collect(),
+#[allow(clippy::too_many_arguments)]
+fn hold_pose(x0: &[f64], p: [f64; 3], v: [f64; 3], a: [f64; 3], f: [f64; 6], r: &mut RefSample) {
+    r.x.copy_from_slice(x0);
+    r.x[..3].copy_from_slice(&p);
+    r.xd.fill(0.0);
+    r.xd[..3].copy_from_slice(&v);
+    r.xdd.fill(0.0);
+    r.xdd[..3].copy_from_slice(&a);
+    for i in 0..6 {
+        r.f_pos[i] = f[i];
+        r.f_neg[i] = -f[i];
     }
+    r.position = p;
 }
 
 /// Smooth 0 → 1 step over `[t0, t0 + d]` (quintic), with its first and second derivative.
@@ -163,7 +207,7 @@ fn blend(t: f64, t0: f64, d: f64) -> (f64, f64, f64) {
 /// Panda reference: down onto the table (2 cm below its surface, so the z axis saturates and
 /// presses 10 N), a 5 cm circle at 0.5 Hz pressing, up 3 cm above the table, the circle in the
 /// air, back down pressing.
-fn panda_reference(t: f64, x0: &[f64]) -> ArmReference {
+fn panda_reference(t: f64, x0: &[f64], out: &mut RefSample) {
     let table = x0[2] - 0.03;
     let down = table - 0.02;
     let up = table + 0.03;
@@ -195,12 +239,13 @@ fn panda_reference(t: f64, x0: &[f64]) -> ArmReference {
         [xd, yd, zd],
         [xdd, ydd, zdd],
         [10.0, 10.0, 10.0, 5.0, 5.0, 5.0],
-    )
+        out,
+    );
 }
 
 /// UR5 reference: towards a vertical wall 3 cm ahead (+x), 2 cm behind it, pressing with
 /// `F⁺_x = 8 + 4 sin(π t)` N, back out after 4 s.
-fn ur5_reference(t: f64, x0: &[f64]) -> ArmReference {
+fn ur5_reference(t: f64, x0: &[f64], r: &mut RefSample) {
     let (b1, d1, a1) = blend(t, 0.0, 1.0);
     let (b2, d2, a2) = blend(t, 4.0, 1.0);
     let depth = 0.05;
@@ -214,24 +259,26 @@ fn ur5_reference(t: f64, x0: &[f64]) -> ArmReference {
         [xd, 0.0, 0.0],
         [xdd, 0.0, 0.0],
         [fx, 10.0, 10.0, 5.0, 5.0, 5.0],
-    )
+        r,
+    );
 }
 
 /// Planar reference: +x into a wall 4 cm ahead (reference 2 cm behind it), along the wall
 /// (+y, 10 cm), back out.
-fn planar_reference(t: f64, x0: &[f64]) -> ArmReference {
+fn planar_reference(t: f64, x0: &[f64], r: &mut RefSample) {
     let (b1, d1, a1) = blend(t, 0.0, 1.0);
     let (b2, d2, a2) = blend(t, 1.5, 1.5);
     let (b3, d3, a3) = blend(t, 3.5, 1.0);
     let depth = 0.06;
     let along = 0.10;
-    ArmReference {
-        x: vec![x0[0] + depth * (b1 - b3), x0[1] + along * b2],
-        xd: vec![depth * (d1 - d3), along * d2],
-        xdd: vec![depth * (a1 - a3), along * a2],
-        f_pos: vec![5.0, 5.0],
-        f_neg: vec![-5.0, -5.0],
-    }
+    r.x.copy_from_slice(&[x0[0] + depth * (b1 - b3), x0[1] + along * b2]);
+    r.xd.copy_from_slice(&[depth * (d1 - d3), along * d2]);
+    r.xdd.copy_from_slice(&[depth * (a1 - a3), along * a2]);
+    r.f_pos.copy_from_slice(&[5.0, 5.0]);
+    r.f_neg.copy_from_slice(&[-5.0, -5.0]);
+    // The tool's z stays where it is (the loop's reference source fills it in).
+    r.position[0] = r.x[0];
+    r.position[1] = r.x[1];
 }
 
 impl ArmScenario {
@@ -349,10 +396,13 @@ pub struct ArmOptions {
     /// bandwidth (600), or the lag of the estimate destabilises the loop (at 300 rad/s all
     /// three arms chatter and the UR5 diverges).
     pub velocity_bandwidth: f64,
-    /// Plant substeps per control period. Default 10.
+    /// RK4 substeps per control period. Default 10 (100 µs at the 1 ms period).
     pub substeps: usize,
     /// Keep every `decimate`-th tick in the record. Default 1.
     pub decimate: usize,
+    /// The supervisor around the UMC of [`run_arm_scenario`]. Default
+    /// [`Supervision::ScenarioDefault`] ([`ArmScenario::safety_limits`]).
+    pub supervisor: Supervision,
 }
 
 impl Default for ArmOptions {
@@ -364,16 +414,44 @@ impl Default for ArmOptions {
             velocity_bandwidth: 2000.0,
             substeps: 10,
             decimate: 1,
+            supervisor: Supervision::ScenarioDefault,
         }
     }
 }
 
-type ArmUmc = Umc<Box<dyn Kinematics>, ModelInertia, ModelTorque>;
+type ArmUmc = Guarded<Box<dyn Kinematics>, ModelInertia, ModelTorque>;
 
 fn tool_frame(z: f64) -> Frame {
     let mut f = Frame::identity();
     f.translation.vector.z = z;
     f
+}
+
+/// A scenario's robot, loaded once: the URDF model and the compiled chain with its tool point.
+/// The controller ([`ArmUmcController::from_robot`]) and the plant ([`ArmPlant::new`]) are
+/// built from the same one.
+#[derive(Clone, Debug)]
+pub struct ArmRobot {
+    /// The parsed URDF.
+    pub model: UrdfModel,
+    /// The chain from the scenario's base to its tip, with the tool frame set.
+    pub chain: SerialChain,
+}
+
+impl ArmRobot {
+    /// Parses the scenario's URDF and compiles its chain (the only URDF parse of a run).
+    pub fn load(s: &ArmScenario) -> Result<Self, ArmError> {
+        let model = UrdfModel::from_str(s.urdf)?;
+        let mut chain = SerialChain::new(&model, s.base, s.tip)?;
+        chain.set_tool(tool_frame(s.tool_z));
+        Ok(Self { model, chain })
+    }
+
+    /// A fresh rigid-body dynamics of the chain. Each user (plant, nominal inertia, torque
+    /// model) holds its own because `ChainDynamics` keeps its buffers inside (`&mut self`).
+    pub fn dynamics(&self) -> Result<ChainDynamics, ArmError> {
+        Ok(ChainDynamics::new(&self.model, &self.chain)?)
+    }
 }
 
 /// The task kinematics of a scenario on its chain.
@@ -384,29 +462,60 @@ fn task_kinematics(s: &ArmScenario, chain: &SerialChain) -> Result<Box<dyn Kinem
     })
 }
 
+impl ArmScenario {
+    /// The supervisor's default limits for this scenario ([`default_safety_limits`]): from the
+    /// largest Cartesian force reference and the fastest tool reference speed over the run
+    /// (sampled every control period). Contact-force fault at 100 N (planar arm and Panda; their
+    /// references are 5 N and 10 N; the floor is 20 N) and 120 N (UR5, up to 12 N); speed fault
+    /// at 1 m/s (the floor; the references move at most 0.16 m/s).
+    pub fn safety_limits(&self, x0: &[f64], m: usize) -> SafetyLimits {
+        let mut r = RefSample::new(x0.len(), m);
+        let (mut f_max, mut v_max): (f64, f64) = (0.0, 0.0);
+        let steps = (self.duration / self.dt).round() as usize;
+        let axes = m.min(3);
+        for k in 0..=steps {
+            (self.reference)(k as f64 * self.dt, x0, &mut r);
+            for i in 0..axes {
+                f_max = f_max.max(r.f_pos[i].abs()).max(r.f_neg[i].abs());
+            }
+            let v2: f64 = r.xd[..axes].iter().map(|v| v * v).sum();
+            v_max = v_max.max(v2.sqrt());
+        }
+        default_safety_limits(f_max, v_max)
+    }
+}
+
 /// The UMC on a URDF arm as a [`crate::sim::TaskController`]: the scenario's task, `A_n(q)`
 /// from the URDF (CRBA every tick), the URDF's gravity, Coriolis and friction as its torque
-/// model, the posture task at the scenario's initial configuration.
+/// model, the posture task at the scenario's initial configuration; under the supervisor unless
+/// built with `None` limits.
 pub struct ArmUmcController {
     umc: ArmUmc,
     out: ucm_core::TickOutput,
 }
 
 impl ArmUmcController {
-    /// Builds it for `s` with the scenario's parameters.
+    /// Builds it for `s` with the scenario's parameters, bare (no supervisor).
     pub fn new(s: &ArmScenario) -> Result<Self, ArmError> {
-        let model = UrdfModel::from_str(s.urdf)?;
-        let mut chain = SerialChain::new(&model, s.base, s.tip)?;
-        chain.set_tool(tool_frame(s.tool_z));
-        let n = chain.dof();
-        let nominal = ModelInertia(ChainDynamics::new(&model, &chain)?);
-        let torque_model = ModelTorque::new(ChainDynamics::new(&model, &chain)?);
-        let kin = task_kinematics(s, &chain)?;
+        Self::from_robot(s, &ArmRobot::load(s)?, None)
+    }
+
+    /// Builds it on an already loaded robot, under the supervisor with `limits` (`None`: bare).
+    pub fn from_robot(
+        s: &ArmScenario,
+        robot: &ArmRobot,
+        limits: Option<SafetyLimits>,
+    ) -> Result<Self, ArmError> {
+        let n = robot.chain.dof();
+        let nominal = ModelInertia(robot.dynamics()?);
+        let torque_model = ModelTorque::new(robot.dynamics()?);
+        let kin = task_kinematics(s, &robot.chain)?;
         let m = kin.dims().task;
         let mut params = (s.params)(n, m);
         params.null_space.posture = Some(s.q0.clone());
         let umc = Umc::with_model(kin, nominal, torque_model, params)?;
         let out = umc.new_output();
+        let umc = Guarded::new(umc, limits)?;
         Ok(Self { umc, out })
     }
 
@@ -416,303 +525,401 @@ impl ArmUmcController {
     }
 }
 
-impl crate::sim::TaskController for ArmUmcController {
+impl TaskController for ArmUmcController {
     fn name(&self) -> &str {
         "umc"
     }
 
-    fn step(
-        &mut self,
-        obs: &crate::sim::Observation<'_>,
-        torque: &mut [f64],
-    ) -> crate::sim::StepInfo {
+    fn step(&mut self, obs: &crate::sim::Observation<'_>, torque: &mut [f64]) -> StepInfo {
         crate::sim::umc_step(&mut self.umc, &mut self.out, obs, torque)
+    }
+
+    fn supervised(&self) -> bool {
+        matches!(self.umc, Guarded::Supervised(_))
+    }
+
+    fn resume(&mut self) -> Option<ucm_core::Fault> {
+        self.umc.resume()
     }
 }
 
-/// Runs an arm scenario with the UMC ([`ArmUmcController`]). Columns: `x, y, z` (tool
-/// position, m), `x_ref, y_ref, z_ref`, `fx, fy, fz` (true contact force the robot exerts,
-/// N), `f_used` (force fed to the controller on the force axis), `fx_ref`/`fy_ref`/`fz_ref`
-/// on the force axis (its reference in the direction it pushes: `F⁻` in mode −1, `F⁺` in
-/// mode +1, NaN in position mode), `mode` (force axis mode), `contact`, `position_error`
-/// (norm of the position part of `x(q_meas) ⊖ x_ref`), `tau1..n`.
-pub fn run_arm_scenario(s: &ArmScenario, opts: &ArmOptions) -> Result<RunRecord, ArmError> {
-    let mut ctrl = ArmUmcController::new(s)?;
-    run_arm_with(s, opts, &mut ctrl)
+/// Scratch of one evaluation of the arm's equation of motion (sized once).
+#[derive(Clone, Debug)]
+struct ArmScratch {
+    jac6: DMatrix<f64>,
+    jv: DMatrix<f64>,
+    friction: Vec<f64>,
+    applied: Vec<f64>,
 }
 
-/// Runs an arm scenario with any [`crate::sim::TaskController`] (the UMC of
-/// [`run_arm_scenario`], the baselines of [`crate::baselines`]): the plant, sensors,
-/// references, record columns and metrics. `f_used` and `mode` are what the controller
-/// reports on the force axis.
+/// A URDF arm as a [`Plant`]: the rigid-body dynamics of the URDF (`ChainDynamics`: RNEA +
+/// CRBA from the URDF inertials, gravity −9.81 m/s² along base z, the URDF `<dynamics>`
+/// friction), the contact force at the tool point entering through `J_vᵀ`, integrated by
+/// classic RK4 substeps with the contact evaluated in every stage (the pantograph's scheme).
+#[derive(Clone, Debug)]
+pub struct ArmPlant {
+    dynamics: ChainDynamics,
+    chain: SerialChain,
+    /// The obstacles.
+    pub obstacles: Vec<Obstacle>,
+    /// Joint friction of the URDF `<dynamics>` on (default) or off.
+    pub friction: bool,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    scratch: ArmScratch,
+    // RK4 stage buffers: stage state, stage velocities and accelerations.
+    q_s: Vec<f64>,
+    qd_s: Vec<f64>,
+    v: [Vec<f64>; 4],
+    a: [Vec<f64>; 4],
+}
+
+impl ArmPlant {
+    /// The plant of `robot` at rest at `q0`, with `obstacles`; friction on.
+    ///
+    /// # Errors
+    /// [`ArmError::Model`] if the dynamics cannot be built, [`ArmError::Length`] if `q0` is not
+    /// one angle per joint.
+    pub fn new(robot: &ArmRobot, q0: &[f64], obstacles: Vec<Obstacle>) -> Result<Self, ArmError> {
+        let n = robot.chain.dof();
+        if q0.len() != n {
+            return Err(ArmError::Length {
+                what: "q0",
+                expected: n,
+                got: q0.len(),
+            });
+        }
+        let z = || vec![0.0; n];
+        Ok(Self {
+            dynamics: robot.dynamics()?,
+            chain: robot.chain.clone(),
+            obstacles,
+            friction: true,
+            q: q0.to_vec(),
+            qd: z(),
+            scratch: ArmScratch {
+                jac6: DMatrix::zeros(6, n),
+                jv: DMatrix::zeros(3, n),
+                friction: z(),
+                applied: z(),
+            },
+            q_s: z(),
+            qd_s: z(),
+            v: [z(), z(), z(), z()],
+            a: [z(), z(), z(), z()],
+        })
+    }
+
+    /// Sets the joint velocities, rad/s.
+    ///
+    /// # Panics
+    /// If `qd` is not one velocity per joint.
+    #[track_caller]
+    pub fn set_velocity(&mut self, qd: &[f64]) {
+        self.qd.copy_from_slice(qd);
+    }
+
+    /// Sets the gravity vector of the plant, m/s², base frame (default `(0, 0, −9.81)`).
+    pub fn set_gravity(&mut self, g: [f64; 3]) {
+        self.dynamics
+            .set_gravity(ucm_core::nalgebra::Vector3::new(g[0], g[1], g[2]));
+    }
+
+    /// Total mechanical energy `½ q̇ᵀ A(q) q̇ − m_total g·c(q)`, J (kinetic plus the potential of
+    /// the moving bodies' centre of mass `c` in the gravity field `g`). Allocates (a test aid).
+    pub fn energy(&mut self) -> f64 {
+        let n = self.q.len();
+        let mut a = DMatrix::zeros(n, n);
+        self.dynamics.mass_matrix(&self.q, &mut a);
+        let mut kin = 0.0;
+        for r in 0..n {
+            for c in 0..n {
+                kin += 0.5 * self.qd[r] * a[(r, c)] * self.qd[c];
+            }
+        }
+        let com = self.dynamics.center_of_mass(&self.q);
+        kin - self.dynamics.moving_mass() * self.dynamics.gravity().dot(&com)
+    }
+
+    /// The contact at `(q, q̇)`: fills the tool Jacobian's linear rows into `scratch.jv` and
+    /// returns the tool position and the contact.
+    fn contact(
+        chain: &SerialChain,
+        obstacles: &[Obstacle],
+        sc: &mut ArmScratch,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+    ) -> Sensed {
+        let n = q.len();
+        let pose = chain.forward(q, &mut sc.jac6);
+        for r in 0..3 {
+            for c in 0..n {
+                sc.jv[(r, c)] = sc.jac6[(r, c)];
+            }
+        }
+        let p = pose.translation.vector;
+        let mut v = [0.0; 3];
+        for r in 0..3 {
+            v[r] = (0..n).map(|c| sc.jv[(r, c)] * qd[c]).sum();
+        }
+        let mut out = Sensed {
+            p: [p.x, p.y, p.z],
+            ..Sensed::default()
+        };
+        for ob in obstacles {
+            let f = ob.force(t, out.p, v);
+            if f.touching {
+                out.touching = true;
+                out.depth = out.depth.max(f.depth);
+                for i in 0..3 {
+                    out.f_e[i] -= f.on_robot[i];
+                }
+            }
+        }
+        out
+    }
+
+    /// `q̈` at `(t, q, q̇)` under `tau` into `qdd`.
+    #[allow(clippy::too_many_arguments)]
+    fn acceleration(
+        dynamics: &mut ChainDynamics,
+        chain: &SerialChain,
+        obstacles: &[Obstacle],
+        friction: bool,
+        sc: &mut ArmScratch,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        qdd: &mut [f64],
+    ) -> Result<(), PlantFault> {
+        let c = Self::contact(chain, obstacles, sc, t, q, qd);
+        if friction {
+            dynamics.friction_torque(qd, &mut sc.friction);
+        } else {
+            sc.friction.fill(0.0);
+        }
+        for (a, (t, f)) in sc.applied.iter_mut().zip(tau.iter().zip(&sc.friction)) {
+            *a = t - f;
+        }
+        dynamics
+            .forward_dynamics_with_contact(q, qd, &sc.applied, &sc.jv, &c.f_e, qdd)
+            .map_err(|_| PlantFault)
+    }
+}
+
+impl Plant for ArmPlant {
+    fn dof(&self) -> usize {
+        self.q.len()
+    }
+    fn q(&self) -> &[f64] {
+        &self.q
+    }
+    fn qd(&self) -> &[f64] {
+        &self.qd
+    }
+    fn sense(&mut self, t: f64) -> Result<Sensed, PlantFault> {
+        Ok(Self::contact(
+            &self.chain,
+            &self.obstacles,
+            &mut self.scratch,
+            t,
+            &self.q,
+            &self.qd,
+        ))
+    }
+
+    /// Classic RK4 on `(q, q̇)` with `substeps` steps of `dt / substeps`.
+    fn advance(&mut self, t: f64, dt: f64, substeps: usize, tau: &[f64]) -> Result<(), PlantFault> {
+        let n = self.q.len();
+        let h = dt / substeps as f64;
+        let Self {
+            dynamics,
+            chain,
+            obstacles,
+            friction,
+            q,
+            qd,
+            scratch,
+            q_s,
+            qd_s,
+            v,
+            a,
+        } = self;
+        for sub in 0..substeps {
+            let t0 = t + sub as f64 * h;
+            for (stage, (f, dts)) in [(0.0, 0.0), (0.5, 0.5), (0.5, 0.5), (1.0, 1.0)]
+                .into_iter()
+                .enumerate()
+            {
+                // Stage state: (q, q̇) + f h (v, a) of the previous stage.
+                for i in 0..n {
+                    let (dv, da) = if stage == 0 {
+                        (0.0, 0.0)
+                    } else {
+                        (v[stage - 1][i], a[stage - 1][i])
+                    };
+                    q_s[i] = q[i] + f * h * dv;
+                    qd_s[i] = qd[i] + f * h * da;
+                }
+                v[stage].copy_from_slice(qd_s);
+                Self::acceleration(
+                    dynamics,
+                    chain,
+                    obstacles,
+                    *friction,
+                    scratch,
+                    t0 + dts * h,
+                    q_s,
+                    qd_s,
+                    tau,
+                    &mut a[stage],
+                )?;
+            }
+            for i in 0..n {
+                q[i] += h / 6.0 * (v[0][i] + 2.0 * v[1][i] + 2.0 * v[2][i] + v[3][i]);
+                qd[i] += h / 6.0 * (a[0][i] + 2.0 * a[1][i] + 2.0 * a[2][i] + a[3][i]);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The reference source of an arm run: the scenario's [`ReferenceFn`] at its initial task
+/// coordinates; the tool's z reference of the planar task is its initial z.
+struct ArmReferenceSource {
+    f: ReferenceFn,
+    x0: Vec<f64>,
+    m: usize,
+    z0: f64,
+}
+
+impl ReferenceSource for ArmReferenceSource {
+    fn sample(&self) -> RefSample {
+        RefSample::new(self.x0.len(), self.m)
+    }
+    fn at(&self, t: f64, r: &mut RefSample) {
+        r.position[2] = self.z0;
+        (self.f)(t, &self.x0, r);
+    }
+}
+
+/// Runs an arm scenario with the UMC ([`ArmUmcController`], under the supervisor unless
+/// `opts.supervisor` is [`Supervision::Off`]). The URDF is parsed once, for the controller
+/// and the plant. Columns: those of [`crate::record::columns`] with x, y, z positions and
+/// forces, the task's force axes (x, y for the planar arm; x, y, z for the pose tasks) and one
+/// `q`/`qd`/`tau` per joint.
+pub fn run_arm_scenario(s: &ArmScenario, opts: &ArmOptions) -> Result<RunRecord, ArmError> {
+    let robot = ArmRobot::load(s)?;
+    let (x0, m) = initial_task(s, &robot)?;
+    let limits = opts.supervisor.limits(s.safety_limits(&x0, m));
+    let mut ctrl = ArmUmcController::from_robot(s, &robot, limits)?;
+    run_arm_on(s, &robot, opts, &mut ctrl)
+}
+
+/// The initial task coordinates and the task dimension of a scenario.
+fn initial_task(s: &ArmScenario, robot: &ArmRobot) -> Result<(Vec<f64>, usize), ArmError> {
+    let mut probe = task_kinematics(s, &robot.chain)?;
+    let dims = probe.dims();
+    let mut x0 = vec![0.0; dims.coords];
+    let mut jac_task = DMatrix::zeros(dims.task, dims.dof);
+    probe
+        .forward(&s.q0, &mut x0, &mut jac_task)
+        .map_err(|_| ArmError::Kinematics)?;
+    Ok((x0, dims.task))
+}
+
+/// Runs an arm scenario with any [`TaskController`] (the UMC of [`run_arm_scenario`], the
+/// baselines of [`crate::baselines`]) in the one simulation loop ([`crate::sim::run_loop`]):
+/// the plant, sensors, references, record columns and metrics.
 pub fn run_arm_with(
     s: &ArmScenario,
     opts: &ArmOptions,
-    ctrl: &mut dyn crate::sim::TaskController,
+    ctrl: &mut dyn TaskController,
 ) -> Result<RunRecord, ArmError> {
-    let model = UrdfModel::from_str(s.urdf)?;
-    let mut chain = SerialChain::new(&model, s.base, s.tip)?;
-    chain.set_tool(tool_frame(s.tool_z));
-    let n = chain.dof();
-    let mut plant = ChainDynamics::new(&model, &chain)?;
-    let mut probe = task_kinematics(s, &chain)?;
-    let dims = probe.dims();
-    let m = dims.task;
+    run_arm_on(s, &ArmRobot::load(s)?, opts, ctrl)
+}
+
+fn run_arm_on(
+    s: &ArmScenario,
+    robot: &ArmRobot,
+    opts: &ArmOptions,
+    ctrl: &mut dyn TaskController,
+) -> Result<RunRecord, ArmError> {
+    for (field, ok) in [
+        ("substeps", opts.substeps > 0),
+        ("decimate", opts.decimate > 0),
+        (
+            "velocity_bandwidth",
+            opts.velocity_bandwidth > 0.0 && opts.velocity_bandwidth.is_finite(),
+        ),
+        (
+            "encoder_counts",
+            opts.encoder_counts >= 4.0 && opts.encoder_counts.is_finite(),
+        ),
+    ] {
+        if !ok {
+            return Err(ArmError::Option { field });
+        }
+    }
+    let n = robot.chain.dof();
+    let (x0, m) = initial_task(s, robot)?;
     let params = (s.params)(n, m);
-    let (dt, torque_limit) = (params.dt, params.torque_limit);
-    let mut x0 = vec![0.0; dims.coords];
-    let mut jac_task = DMatrix::zeros(m, n);
-    let _ = probe.forward(&s.q0, &mut x0, &mut jac_task);
-    let mut jac6 = DMatrix::zeros(6, n);
-    let p0 = chain.forward(&s.q0, &mut jac6).translation.vector;
+    let p0 = robot.chain.pose(&s.q0).translation.vector;
     let obstacle = (s.obstacle)([p0.x, p0.y, p0.z]);
+    let mut plant = ArmPlant::new(robot, &s.q0, vec![obstacle])?;
     let encoder = Encoder {
         lines_per_rev: opts.encoder_counts / 4.0,
         counts_per_line: 4.0,
         gear_ratio: 1.0,
     };
-    let mut velocity = ucm_core::VelocityEstimator::new(n, opts.velocity_bandwidth);
-    let mut sensor = ForceSensor::new(3, opts.sensor, opts.seed);
-    let mut q = s.q0.clone();
-    let mut qd = vec![0.0; n];
-    let mut qdd = vec![0.0; n];
-    let mut q_meas = vec![0.0; n];
-    let mut tau = vec![0.0; n];
-    let mut friction = vec![0.0; n];
-    let mut applied = vec![0.0; n];
-    let mut jv = DMatrix::zeros(3, n);
-    let mut f_true = [0.0; 3];
-    let mut f_meas = [0.0; 3];
-    let mut f_task = vec![0.0; m];
-    let mut x_meas = vec![0.0; dims.coords];
-    let mut e = vec![0.0; m];
-    let mut rec = RunRecord {
+    let force_axes = match s.task {
+        ArmTask::PlanarXY => 2,
+        ArmTask::Pose => 3,
+    };
+    let mut sensors = LoopSensors {
+        joints: JointSensors::new(n, encoder, opts.velocity_bandwidth, 0),
+        force: ForceSensor::new(force_axes, opts.sensor, opts.seed),
+    };
+    let cfg = LoopConfig {
+        dt: params.dt,
+        substeps: opts.substeps,
+        ticks: (s.duration / params.dt).round() as usize,
+        jitter: 0.0,
+        drop_rate: 0.0,
+        seed: opts.seed,
+        record_every: opts.decimate,
+        force_feed: ForceFeed::Sensor,
+        exact_velocity: false,
+        torque_limit: params.torque_limit.clone(),
+        position_axes: 3,
+        force_axes,
+        bounds: Bounds {
+            max_joint_speed: 1e3,
+            max_joint_angle: 1e3,
+            max_force: f64::INFINITY,
+            max_depth: f64::INFINITY,
+        },
+    };
+    let reference = ArmReferenceSource {
+        f: s.reference,
+        x0,
+        m,
+        z0: p0.z,
+    };
+    let header = RunRecord {
         scenario: s.name.to_string(),
         controller: ctrl.name().to_string(),
         force_source: "sensor".into(),
         ..RunRecord::default()
     };
-    let steps = (s.duration / dt).round() as usize;
-    let h = dt / opts.substeps as f64;
-    let mut diverged = false;
-    for k in 0..steps {
-        let t = k as f64 * dt;
-        for i in 0..n {
-            q_meas[i] = encoder.read(q[i]);
-        }
-        let qd_est = velocity.update(&q_meas, dt).to_vec();
-        sensor.read(&f_true, dt, &mut f_meas);
-        for (i, f) in f_task.iter_mut().enumerate() {
-            *f = if i < 3 && (s.task == ArmTask::Pose || i < 2) {
-                f_meas[i]
-            } else {
-                0.0
-            };
-        }
-        let r = (s.reference)(t, &x0);
-        let obs = crate::sim::Observation {
-            t,
-            dt,
-            q: &q_meas,
-            qd: if k == 0 { &qd } else { &qd_est },
-            force: if ctrl.wants_force() {
-                Some(&f_task)
-            } else {
-                None
-            },
-            x_ref: &r.x,
-            xd_ref: &r.xd,
-            xdd_ref: &r.xdd,
-            f_pos: &r.f_pos,
-            f_neg: &r.f_neg,
-        };
-        let info = ctrl.step(&obs, &mut tau);
-        crate::sensors::saturate(&mut tau, &torque_limit);
-        if probe.forward(&q_meas, &mut x_meas, &mut jac_task).is_ok() {
-            probe.task_error(&x_meas, &r.x, &mut e);
-        }
-        let mut touching = false;
-        for _ in 0..opts.substeps {
-            let pose = chain.forward(&q, &mut jac6);
-            for r in 0..3 {
-                for c in 0..n {
-                    jv[(r, c)] = jac6[(r, c)];
-                }
-            }
-            let p = pose.translation.vector;
-            let mut v = [0.0; 3];
-            for r in 0..3 {
-                v[r] = (0..n).map(|c| jv[(r, c)] * qd[c]).sum();
-            }
-            let c = obstacle.force(t, [p.x, p.y, p.z], v);
-            touching |= c.touching;
-            f_true = [-c.on_robot[0], -c.on_robot[1], -c.on_robot[2]];
-            plant.friction_torque(&qd, &mut friction);
-            for (a, (t, f)) in applied.iter_mut().zip(tau.iter().zip(&friction)) {
-                *a = t - f;
-            }
-            if plant
-                .forward_dynamics_with_contact(&q, &qd, &applied, &jv, &f_true, &mut qdd)
-                .is_err()
-            {
-                diverged = true;
-                break;
-            }
-            for i in 0..n {
-                qd[i] += h * qdd[i];
-                q[i] += h * qd[i];
-            }
-        }
-        if q.iter().chain(&qd).any(|v| !v.is_finite() || v.abs() > 1e3) {
-            diverged = true;
-        }
-        if k % opts.decimate == 0 {
-            let p = chain.pose(&q).translation.vector;
-            rec.time.push(t);
-            for (name, v) in [
-                ("x", p.x),
-                ("y", p.y),
-                ("z", p.z),
-                ("x_ref", r.x[0]),
-                ("y_ref", r.x[1]),
-                ("z_ref", if r.x.len() > 2 { r.x[2] } else { p0.z }),
-                ("fx", f_true[0]),
-                ("fy", f_true[1]),
-                ("fz", f_true[2]),
-                ("f_used", info.force_used[s.force_axis]),
-                ("contact", if touching { 1.0 } else { 0.0 }),
-            ] {
-                rec.push(name, v);
-            }
-            let mode = f64::from(info.mode[s.force_axis]);
-            rec.push("mode", mode);
-            let f_ref = if mode < 0.0 {
-                r.f_neg[s.force_axis]
-            } else if mode > 0.0 {
-                r.f_pos[s.force_axis]
-            } else {
-                f64::NAN
-            };
-            rec.push(&format!("{}_ref", ["fx", "fy", "fz"][s.force_axis]), f_ref);
-            let err: f64 = (0..3.min(m)).map(|i| e[i] * e[i]).sum::<f64>().sqrt();
-            rec.push("position_error", err);
-            for (i, t) in tau.iter().enumerate() {
-                rec.push(&format!("tau{}", i + 1), *t);
-            }
-        }
-        if diverged {
-            break;
-        }
-    }
-    rec.flags.insert("diverged".into(), diverged);
-    fill_arm_metrics(&mut rec, s.force_axis);
-    Ok(rec)
-}
-
-/// The metrics of `docs/metrics.md` for an arm run, on its force axis.
-fn fill_arm_metrics(rec: &mut RunRecord, axis: usize) {
-    let fname = ["fx", "fy", "fz"][axis];
-    let (Some(f), Some(mode), Some(f_ref), Some(contact), Some(err)) = (
-        rec.column(fname).map(<[f64]>::to_vec),
-        rec.column("mode").map(<[f64]>::to_vec),
-        rec.column(&format!("{fname}_ref")).map(<[f64]>::to_vec),
-        rec.column("contact").map(<[f64]>::to_vec),
-        rec.column("position_error").map(<[f64]>::to_vec),
-    ) else {
-        return;
-    };
-    let t = rec.time.clone();
-    let dt = if t.len() > 1 { t[1] - t[0] } else { 1.0 };
-    // Free motion: the force axis in position mode and no contact, after 0.5 s.
-    let free: Vec<f64> = (0..t.len())
-        .filter(|&k| t[k] >= 0.5 && mode[k] == 0.0 && contact[k] == 0.0)
-        .map(|k| err[k])
-        .collect();
-    let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt();
-    let mut in_force = 0.0;
-    let (mut e2, mut r2, mut nf) = (0.0, 0.0, 0usize);
-    for k in 0..t.len() {
-        if mode[k] != 0.0 {
-            in_force += dt;
-        } else {
-            in_force = 0.0;
-        }
-        if in_force >= 0.05 && f_ref[k].is_finite() {
-            e2 += (f[k] - f_ref[k]).powi(2);
-            r2 += f_ref[k].powi(2);
-            nf += 1;
-        }
-    }
-    let peak = f.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    let peak_ref = f_ref
-        .iter()
-        .filter(|v| v.is_finite())
-        .fold(0.0f64, |a, v| a.max(v.abs()));
-    let mut tv = 0.0;
-    let mut max_tau = 0.0f64;
-    let mut i = 1;
-    while let Some(tau) = rec.column(&format!("tau{i}")) {
-        tv += tau.windows(2).map(|w| (w[1] - w[0]).abs()).sum::<f64>();
-        max_tau = tau.iter().fold(max_tau, |a, v| a.max(v.abs()));
-        i += 1;
-    }
-    let duration = t.last().copied().unwrap_or(0.0).max(dt);
-    let metrics = [
-        (
-            "free_rms_position_error_m",
-            if free.is_empty() {
-                f64::NAN
-            } else {
-                rms(&free)
-            },
-        ),
-        (
-            "force_rms_error_rel",
-            if nf == 0 { f64::NAN } else { (e2 / r2).sqrt() },
-        ),
-        ("peak_force_ratio", peak / peak_ref),
-        ("chatter_tv_per_s", tv / duration),
-        ("max_abs_torque_nm", max_tau),
-    ];
-    for (k, v) in metrics {
-        rec.metrics.insert(k.to_string(), v);
-    }
-}
-
-/// Runs `scenario` with default options, writes `<out>/<name>.{csv,json,png,svg}` and prints
-/// the metrics: the body of the per-robot example programs. `args`: `--out DIR` (default
-/// `out`).
-pub fn example_main(
-    scenario: ArmScenario,
-    args: &[String],
-) -> Result<RunRecord, Box<dyn std::error::Error>> {
-    let mut out = std::path::PathBuf::from("out");
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        match a.as_str() {
-            "--out" => out = it.next().ok_or("--out needs a directory")?.into(),
-            other => return Err(format!("unknown argument `{other}` (expected --out DIR)").into()),
-        }
-    }
-    std::fs::create_dir_all(&out)?;
-    let start = std::time::Instant::now();
-    eprintln!(
-        "running {} ({} s simulated)...",
-        scenario.name, scenario.duration
-    );
-    let rec = run_arm_scenario(&scenario, &ArmOptions::default())?;
-    let stem = out.join(scenario.name);
-    crate::output::write_csv(&rec, &stem.with_extension("csv"))?;
-    crate::output::write_metrics_json(&rec, &stem.with_extension("json"))?;
-    let fname = ["fx", "fy", "fz"][scenario.force_axis];
-    let axis = ["x", "y", "z"][scenario.force_axis];
-    let files = crate::plot::plot_timeseries(&rec, &["x", "y", "z", fname, "mode", "tau1"], &stem)?;
-    let _ = axis;
-    eprintln!("done in {:.2} s", start.elapsed().as_secs_f64());
-    println!("{}", crate::output::summary_table(&[&rec]));
-    for f in files {
-        println!("wrote {}", f.display());
-    }
-    println!("wrote {}.csv and {}.json", stem.display(), stem.display());
-    Ok(rec)
+    Ok(run_loop(
+        &mut plant,
+        ctrl,
+        &reference,
+        &mut sensors,
+        &cfg,
+        header,
+    ))
 }

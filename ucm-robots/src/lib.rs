@@ -7,8 +7,8 @@
 //! * [`sim`]: the loop, the [`sim::TaskController`] interface and the UMC behind it;
 //! * [`scenario`]: Exp-1..3 and [`scenario::run_scenario`];
 //! * [`metrics`]: the metrics of `docs/metrics.md`;
-//! * [`record`]: the shared record of a run;
-//! * [`plot`]: PNG/SVG plots of runs, laid out like the paper's Fig. 5;
+//! * [`record`]: the shared record of a run (the plots of the `ucm-plot` crate read it and
+//!   nothing else);
 //! * [`output`]: CSV time series, JSON metrics and summary tables;
 //! * [`baselines`]: impedance, admittance, switching and parallel force/position control for comparison.
 
@@ -19,7 +19,6 @@ pub mod math;
 pub mod metrics;
 pub mod output;
 pub mod pantograph;
-pub mod plot;
 pub mod record;
 pub mod scenario;
 pub mod sensors;

@@ -2,9 +2,11 @@
 //! in `docs/metrics.md`; this module implements them and nothing else.
 //!
 //! Metric names (keys of [`RunRecord::metrics`]): `free_rms_position_error_m`,
-//! `force_rms_error_rel_x`, `force_rms_error_rel_y`, `force_rms_error_rel`,
+//! `free_rms_position_error_settled_m`,
+//! `force_rms_error_rel_x`, `force_rms_error_rel_y`, (`force_rms_error_rel_z` on 3-D force
+//! tasks), `force_rms_error_rel`,
 //! `force_rms_error_rel_contact`,
-//! `peak_force_ratio_x`, `peak_force_ratio_y`, `peak_force_ratio`, `settle_time_s`,
+//! `peak_force_ratio_x`, `peak_force_ratio_y`, (`_z`), `peak_force_ratio`, `settle_time_s`,
 //! `chatter_tv_per_s`, `max_abs_torque_nm`; flag `diverged`.
 
 use crate::record::{RunRecord, columns as col};
@@ -60,43 +62,57 @@ pub fn fill(rec: &mut RunRecord, diverged: bool) {
     rec.flags.insert("diverged".into(), diverged);
 }
 
-/// The metrics of a record (without the `diverged` flag), by name.
+/// The metrics of a record (without the `diverged` flag), by name: the one metrics function
+/// of every run, pantograph or arm. It reads the columns of [`crate::record::columns`]:
+/// position axes are those of x, y, z with both `a` and `a_ref`; force axes those with `fa`,
+/// `fa_ref_pos`, `fa_ref_neg` and `mode_a`; joints `tau1, tau2, …` while they exist. To add a
+/// metric, push another `(name, value)` pair at the end.
 pub fn compute(rec: &RunRecord) -> Vec<(&'static str, f64)> {
-    let empty: &[f64] = &[];
-    let c = |n: &str| rec.column(n).unwrap_or(empty);
     let t = &rec.time;
     let n = t.len();
-    let (x, y, xr, yr) = (c(col::X), c(col::Y), c(col::X_REF), c(col::Y_REF));
-    let contact = c(col::CONTACT);
-    let axes = [
-        Axis {
-            f: c(col::FX),
-            f_pos: c(col::FX_REF_POS),
-            f_neg: c(col::FX_REF_NEG),
-            mode: c(col::MODE_X),
-        },
-        Axis {
-            f: c(col::FY),
-            f_pos: c(col::FY_REF_POS),
-            f_neg: c(col::FY_REF_NEG),
-            mode: c(col::MODE_Y),
-        },
-    ];
-    let complete = [x, y, xr, yr, contact].iter().all(|s| s.len() == n)
-        && axes
-            .iter()
-            .all(|a| [a.f, a.f_pos, a.f_neg, a.mode].iter().all(|s| s.len() == n));
+    let full = |name: &str| rec.column(name).filter(|c| c.len() == n);
     let mut out = Vec::new();
-    if !complete || n < 2 {
+    let Some(contact) = full(col::CONTACT) else {
+        return out;
+    };
+    let positions: Vec<(&[f64], &[f64])> = col::AXES
+        .iter()
+        .filter_map(|a| Some((full(a)?, full(&col::reference(a))?)))
+        .collect();
+    let mut names = Vec::new();
+    let axes: Vec<Axis<'_>> = col::AXES
+        .iter()
+        .zip([
+            ("force_rms_error_rel_x", "peak_force_ratio_x"),
+            ("force_rms_error_rel_y", "peak_force_ratio_y"),
+            ("force_rms_error_rel_z", "peak_force_ratio_z"),
+        ])
+        .filter_map(|(a, nm)| {
+            let axis = Axis {
+                f: full(&col::force(a))?,
+                f_pos: full(&col::force_ref_pos(a))?,
+                f_neg: full(&col::force_ref_neg(a))?,
+                mode: full(&col::mode(a))?,
+            };
+            names.push(nm);
+            Some(axis)
+        })
+        .collect();
+    if positions.is_empty() || n < 2 {
         return out;
     }
+    let err2 = |k: usize| {
+        positions
+            .iter()
+            .fold(0.0, |s, (x, xr)| s + (x[k] - xr[k]).powi(2))
+    };
 
     // Free-motion position error.
     let (mut ss, mut cnt) = (0.0, 0);
     for k in 0..n {
         let free = contact[k] == 0.0 && axes.iter().all(|a| a.mode[k] == 0.0);
         if t[k] >= FREE_RMS_START_S && free {
-            ss += (x[k] - xr[k]).powi(2) + (y[k] - yr[k]).powi(2);
+            ss += err2(k);
             cnt += 1;
         }
     }
@@ -108,7 +124,7 @@ pub fn compute(rec: &RunRecord) -> Vec<(&'static str, f64)> {
         if !free {
             last_engaged = t[k];
         } else if t[k] >= FREE_RMS_START_S && t[k] - last_engaged > RELEASE_SKIP_S {
-            ss += (x[k] - xr[k]).powi(2) + (y[k] - yr[k]).powi(2);
+            ss += err2(k);
             cnt += 1;
         }
     }
@@ -118,10 +134,7 @@ pub fn compute(rec: &RunRecord) -> Vec<(&'static str, f64)> {
     let mut worst_err = f64::NAN;
     let mut worst_peak = f64::NAN;
     let mut worst_contact = f64::NAN;
-    for (a, (ename, pname)) in axes.iter().zip([
-        ("force_rms_error_rel_x", "peak_force_ratio_x"),
-        ("force_rms_error_rel_y", "peak_force_ratio_y"),
-    ]) {
+    for (a, &(ename, pname)) in axes.iter().zip(&names) {
         let (mut se, mut sr, mut cnt) = (0.0, 0.0, 0);
         let (mut sec, mut src) = (0.0, 0.0);
         let mut since: Option<f64> = None;
@@ -171,16 +184,23 @@ pub fn compute(rec: &RunRecord) -> Vec<(&'static str, f64)> {
 
     out.push(("settle_time_s", settle_time(t, contact, &axes)));
 
-    // Torque chatter and peak.
-    let (tau1, tau2) = (c(col::TAU1), c(col::TAU2));
-    if tau1.len() == n && tau2.len() == n {
+    // Torque chatter and peak, over every joint.
+    let taus: Vec<&[f64]> = (0..)
+        .map_while(|i| rec.column(&col::tau(i)))
+        .filter(|c| c.len() == n)
+        .collect();
+    if !taus.is_empty() {
         let mut tv = 0.0;
         let mut tmax: f64 = 0.0;
         for k in 0..n {
-            tmax = tmax.max(tau1[k].abs()).max(tau2[k].abs());
-            if k > 0 {
-                tv += (tau1[k] - tau1[k - 1]).abs() + (tau2[k] - tau2[k - 1]).abs();
+            let mut step = 0.0;
+            for tau in &taus {
+                tmax = tmax.max(tau[k].abs());
+                if k > 0 {
+                    step += (tau[k] - tau[k - 1]).abs();
+                }
             }
+            tv += step;
         }
         let span = t[n - 1] - t[0];
         out.push((

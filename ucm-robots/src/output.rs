@@ -144,10 +144,15 @@ struct MetricsDoc<'a> {
     /// `None` (null) for non-finite values.
     metrics: BTreeMap<&'a str, Option<f64>>,
     flags: &'a BTreeMap<String, bool>,
+    /// `true` if the controller ran under the supervisor.
+    supervised: bool,
+    /// The supervisor's latched faults, `[{"time_s", "kind", "detail"}]`.
+    supervisor_faults: &'a [crate::record::FaultEvent],
 }
 
 /// The record's metrics as a JSON string:
-/// `{"scenario":…, "controller":…, "force_source":…, "metrics": {...}, "flags": {...}}`.
+/// `{"scenario":…, "controller":…, "force_source":…, "metrics": {...}, "flags": {...},
+/// "supervised": bool, "supervisor_faults": [{"time_s":…, "kind":…, "detail":…}]}`.
 /// JSON has no NaN or infinity: non-finite metrics are written as `null`.
 ///
 /// # Errors
@@ -163,6 +168,8 @@ pub fn metrics_json(record: &RunRecord) -> Result<String, serde_json::Error> {
             .map(|(k, &v)| (k.as_str(), v.is_finite().then_some(v)))
             .collect(),
         flags: &record.flags,
+        supervised: record.supervised,
+        supervisor_faults: &record.supervisor_faults,
     };
     serde_json::to_string_pretty(&doc)
 }

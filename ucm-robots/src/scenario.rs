@@ -33,49 +33,33 @@
 use thiserror::Error;
 use ucm_core::{ForceSource, ParamError, UmcParams, VelocitySource};
 
-use crate::environment::{ContactParams, Obstacle, Shape};
-use crate::metrics;
-use crate::pantograph::{PantographPlant, PlantParams, PlantState};
-use crate::record::{RunRecord, columns as col};
-use crate::sensors::{
-    DEFAULT_VELOCITY_BANDWIDTH, Encoder, ForceSensor, ForceSensorParams, JointSensors, Pcg32,
-    saturate,
-};
-use crate::sim::{Observation, PlantSim, TaskController, UmcController};
+use ucm_core::SafetyLimits;
 
-/// Extra record columns this simulation fills besides [`crate::record::columns`].
+use crate::environment::{ContactParams, Obstacle, Shape};
+use crate::pantograph::{PantographPlant, PlantParams, PlantState};
+use crate::record::RunRecord;
+use crate::sensors::{
+    DEFAULT_VELOCITY_BANDWIDTH, Encoder, ForceSensor, ForceSensorParams, JointSensors,
+};
+use crate::sim::{
+    Bounds, LoopConfig, LoopSensors, PlantSim, RefSample, ReferenceSource, Supervision,
+    TaskController, UmcController, default_safety_limits, run_loop,
+};
+
+/// Extra record columns this simulation fills besides the shared ones (the same names as
+/// [`crate::record::columns`]; kept for callers of the former layout).
 pub mod extra_columns {
     /// Joint angle 1 (true), rad.
     pub const Q1: &str = "q1";
     /// Joint angle 2 (true), rad.
     pub const Q2: &str = "q2";
     /// Penetration depth, m.
-    pub const DEPTH: &str = "depth";
+    pub const DEPTH: &str = crate::record::columns::DEPTH;
     /// `1` on ticks where the controller reported a fault.
-    pub const FAULT: &str = "fault";
+    pub const FAULT: &str = crate::record::columns::FAULT;
 }
 
-/// Where the force fed to the controller comes from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ForceFeed {
-    /// The exact contact force.
-    Ideal,
-    /// The F/T sensor model ([`ForceSensorParams`]).
-    Sensor,
-    /// None: the controller's reaction force observer (`ForceSource::ReactionObserver`).
-    Rfob,
-}
-
-impl ForceFeed {
-    /// `ideal`, `sensor`, `rfob`.
-    pub fn name(self) -> &'static str {
-        match self {
-            ForceFeed::Ideal => "ideal",
-            ForceFeed::Sensor => "sensor",
-            ForceFeed::Rfob => "rfob",
-        }
-    }
-}
+pub use crate::sim::ForceFeed;
 
 /// Which drive torque limit is fed to the plant and the controller.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -142,6 +126,10 @@ pub struct ScenarioOptions {
     pub nominal_stiffness: Option<f64>,
     /// Record every n-th tick. Default 1.
     pub record_every: usize,
+    /// The supervisor around the UMC of [`run_scenario`]. Default
+    /// [`Supervision::ScenarioDefault`] ([`Scenario::safety_limits`]);
+    /// [`Supervision::Off`] runs the bare controller (`ucm simulate --no-supervisor`).
+    pub supervisor: Supervision,
 }
 
 impl Default for ScenarioOptions {
@@ -169,6 +157,7 @@ impl Default for ScenarioOptions {
             params: None,
             nominal_stiffness: None,
             record_every: 1,
+            supervisor: Supervision::ScenarioDefault,
         }
     }
 }
@@ -284,6 +273,18 @@ impl Scenario {
         }
     }
 
+    /// The supervisor's default limits for this scenario ([`default_safety_limits`]): the largest
+    /// force reference is `x_force_scale ×` the largest `F⁺` of the profile, the fastest
+    /// reference speed that of the path, 0.04 π m/s ≈ 0.126 m/s. Contact-force fault at
+    /// 26 N (Exp-1), 20 N (Exp-2), 100 N (Exp-3's ±10 N x limits); speed fault at 1.26 m/s.
+    pub fn safety_limits(&self) -> SafetyLimits {
+        let f_max = match self.force {
+            ForceProfile::Constant(f) => f.abs(),
+            ForceProfile::Sinusoid { mean, amplitude } => (mean * (1.0 + amplitude.abs())).abs(),
+        } * self.x_force_scale.max(1.0);
+        default_safety_limits(f_max, 0.04 * core::f64::consts::PI)
+    }
+
     /// The controller parameters for a run: Table 1 plus the deviations of the module docs.
     pub fn controller_params(&self, opts: &ScenarioOptions, plant: &PantographPlant) -> UmcParams {
         let mut p = opts.params.clone().unwrap_or_else(tuned_params);
@@ -363,16 +364,21 @@ pub mod bounds {
     pub const MAX_DEPTH: f64 = 0.05;
 }
 
-/// Runs `scenario` with the UMC and fills a [`RunRecord`] with columns and metrics.
+/// Runs `scenario` with the UMC, under `ucm_core::Supervisor` unless
+/// `opts.supervisor` is [`Supervision::Off`], and fills a [`RunRecord`] with columns, metrics
+/// and the supervisor's faults.
 pub fn run_scenario(scenario: &Scenario, opts: &ScenarioOptions) -> Result<RunRecord, SimError> {
     let plant = PantographPlant::new(scenario.plant);
     let params = scenario.controller_params(opts, &plant);
-    let mut ctrl = UmcController::new(plant, opts.inertia_scale, params.clone())?;
+    let limits = opts.supervisor.limits(scenario.safety_limits());
+    let mut ctrl =
+        UmcController::new(plant, opts.inertia_scale, params.clone())?.supervised(limits)?;
     run_with(scenario, opts, &mut ctrl, &params.torque_limit)
 }
 
 /// Runs `scenario` with any controller; `torque_limit` (N·m per joint) saturates the drive.
-pub fn run_with<C: TaskController>(
+/// The loop is [`crate::sim::run_loop`], the same as the arms'.
+pub fn run_with<C: TaskController + ?Sized>(
     scenario: &Scenario,
     opts: &ScenarioOptions,
     ctrl: &mut C,
@@ -445,168 +451,62 @@ pub fn run_with<C: TaskController>(
             qd: [0.0; 2],
         },
     };
-    let mut joints = JointSensors::new(2, opts.encoder, opts.velocity_bandwidth, opts.delay_ticks);
     let mut sensor_params = opts.sensor;
     sensor_params.delay_ticks += opts.delay_ticks;
-    let mut ft = ForceSensor::new(2, sensor_params, opts.seed);
-    let mut jitter_rng = Pcg32::new(opts.seed, 0x7177E5);
-    let mut drop_rng = Pcg32::new(opts.seed, 0xD409);
-    let mut info = crate::sim::StepInfo::default();
-
+    let mut sensors = LoopSensors {
+        joints: JointSensors::new(2, opts.encoder, opts.velocity_bandwidth, opts.delay_ticks),
+        force: ForceSensor::new(2, sensor_params, opts.seed),
+    };
     let duration = opts.duration.unwrap_or(scenario.duration);
-    let n_ticks = (duration / opts.dt).round() as usize;
-    let mut rec = RunRecord {
+    let cfg = LoopConfig {
+        dt: opts.dt,
+        substeps: opts.substeps,
+        ticks: (duration / opts.dt).round() as usize,
+        jitter: opts.jitter,
+        drop_rate: opts.drop_rate,
+        seed: opts.seed,
+        record_every: opts.record_every,
+        force_feed: opts.force_source,
+        exact_velocity: opts.exact_velocity,
+        torque_limit: torque_limit.to_vec(),
+        position_axes: 2,
+        force_axes: 2,
+        bounds: Bounds {
+            max_joint_speed: bounds::MAX_JOINT_SPEED,
+            max_joint_angle: f64::INFINITY,
+            max_force: bounds::MAX_FORCE,
+            max_depth: bounds::MAX_DEPTH,
+        },
+    };
+    let header = RunRecord {
         scenario: scenario.name.clone(),
         controller: ctrl.name().to_string(),
         force_source: opts.force_source.name().to_string(),
         obstacle: vec![scenario.shape.outline(0.1)],
         ..RunRecord::default()
     };
-    let names = [
-        col::X,
-        col::Y,
-        col::X_REF,
-        col::Y_REF,
-        col::FX,
-        col::FY,
-        col::FX_USED,
-        col::FY_USED,
-        col::FX_REF_POS,
-        col::FX_REF_NEG,
-        col::FY_REF_POS,
-        col::FY_REF_NEG,
-        col::MODE_X,
-        col::MODE_Y,
-        col::TAU1,
-        col::TAU2,
-        col::CONTACT,
-        extra_columns::Q1,
-        extra_columns::Q2,
-        extra_columns::DEPTH,
-        extra_columns::FAULT,
-    ];
-    let cap = n_ticks / opts.record_every + 1;
-    rec.time.reserve(cap);
-    // Filled by index in the loop (a map lookup per column per tick cost 10 % of the run),
-    // moved into the record at the end.
-    let mut cols: Vec<Vec<f64>> = names.iter().map(|_| Vec::with_capacity(cap)).collect();
+    Ok(run_loop(
+        &mut sim,
+        ctrl,
+        scenario,
+        &mut sensors,
+        &cfg,
+        header,
+    ))
+}
 
-    let mut t = 0.0;
-    let mut dt_prev = opts.dt;
-    let mut q_meas = [0.0; 2];
-    let mut f_meas = [0.0; 2];
-    let mut tau = [0.0; 2];
-    let mut diverged = false;
-    let mut max_depth: f64 = 0.0;
-    for k in 0..n_ticks {
-        let s = sim.state;
-        let Ok(c) = sim.contact(t, &s) else {
-            diverged = true;
-            break;
-        };
-        let Ok(g) = plant.geometry(s.q) else {
-            diverged = true;
-            break;
-        };
-        max_depth = max_depth.max(c.depth);
-        let dropped = opts.drop_rate > 0.0 && k > 0 && drop_rng.next_f64() < opts.drop_rate;
-        let r = scenario.reference(t);
-        if !dropped {
-            let qd_est = {
-                let v = joints.read(&s.q, dt_prev, &mut q_meas);
-                if opts.exact_velocity {
-                    s.qd
-                } else {
-                    [v[0], v[1]]
-                }
-            };
-            let force: Option<&[f64]> = if !ctrl.wants_force() {
-                None
-            } else {
-                match opts.force_source {
-                    ForceFeed::Ideal => {
-                        f_meas = c.f_e;
-                        Some(&f_meas)
-                    }
-                    ForceFeed::Sensor | ForceFeed::Rfob => {
-                        ft.read(&c.f_e, dt_prev, &mut f_meas);
-                        Some(&f_meas)
-                    }
-                }
-            };
-            let obs = Observation {
-                t,
-                dt: dt_prev,
-                q: &q_meas,
-                qd: &qd_est,
-                force,
-                x_ref: &r.x,
-                xd_ref: &r.xd,
-                xdd_ref: &r.xdd,
-                f_pos: &r.f_pos,
-                f_neg: &r.f_neg,
-            };
-            info = ctrl.step(&obs, &mut tau);
-            saturate(&mut tau, torque_limit);
-            dt_prev = 0.0;
-        }
-
-        if k % opts.record_every == 0 {
-            rec.time.push(t);
-            let vals = [
-                g.p[0],
-                g.p[1],
-                r.x[0],
-                r.x[1],
-                c.f_e[0],
-                c.f_e[1],
-                info.force_used[0],
-                info.force_used[1],
-                r.f_pos[0],
-                r.f_neg[0],
-                r.f_pos[1],
-                r.f_neg[1],
-                info.mode[0] as f64,
-                info.mode[1] as f64,
-                tau[0],
-                tau[1],
-                if c.touching { 1.0 } else { 0.0 },
-                s.q[0],
-                s.q[1],
-                c.depth,
-                if info.fault { 1.0 } else { 0.0 },
-            ];
-            for (column, v) in cols.iter_mut().zip(vals) {
-                column.push(v);
-            }
-        }
-
-        let dt_k = if opts.jitter > 0.0 {
-            opts.dt * (1.0 + opts.jitter * (2.0 * jitter_rng.next_f64() - 1.0))
-        } else {
-            opts.dt
-        };
-        if sim.advance(t, dt_k, opts.substeps, tau).is_err() {
-            diverged = true;
-            break;
-        }
-        t += dt_k;
-        // The period the next controller tick sees: all the time since the last one.
-        dt_prev += dt_k;
-        let s = sim.state;
-        let sane = s.q.iter().chain(&s.qd).all(|v| v.is_finite())
-            && s.qd.iter().all(|v| v.abs() < bounds::MAX_JOINT_SPEED)
-            && c.f_e.iter().all(|f| f.abs() < bounds::MAX_FORCE)
-            && c.depth < bounds::MAX_DEPTH;
-        if !sane {
-            diverged = true;
-            break;
-        }
+impl ReferenceSource for Scenario {
+    fn sample(&self) -> RefSample {
+        RefSample::new(2, 2)
     }
-    for (n, column) in names.iter().zip(cols) {
-        rec.columns.insert(n.to_string(), column);
+
+    fn at(&self, t: f64, r: &mut RefSample) {
+        let s = self.reference(t);
+        r.x.copy_from_slice(&s.x);
+        r.xd.copy_from_slice(&s.xd);
+        r.xdd.copy_from_slice(&s.xdd);
+        r.f_pos.copy_from_slice(&s.f_pos);
+        r.f_neg.copy_from_slice(&s.f_neg);
+        r.position = [s.x[0], s.x[1], 0.0];
     }
-    rec.metrics.insert("max_depth_m".into(), max_depth);
-    metrics::fill(&mut rec, diverged);
-    Ok(rec)
 }

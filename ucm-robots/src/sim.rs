@@ -1,21 +1,32 @@
-//! The simulation loop: a controller in the loop at a fixed period with zero-order-hold
-//! torque, the plant integrated with RK4 substeps, contact evaluated inside every RK stage.
+//! The one simulation loop, [`run_loop`], for every plant (the pantograph and the URDF arms): a
+//! controller in the loop at a fixed period with zero-order-hold torque, the plant integrated
+//! by RK4 substeps with the contact evaluated inside every RK stage, one record vocabulary
+//! ([`crate::record::columns`]) and one metrics function ([`crate::metrics::fill`]).
 //!
-//! Deterministic: the only randomness (sensor noise, period jitter) comes from [`crate::sensors::Pcg32`]
-//! streams seeded by the run's seed.
+//! A plant is a [`Plant`]: its state, one control period of integration with substeps, and
+//! what the sensors see at the current state ([`Sensed`]). [`PlantSim`] is the pantograph's,
+//! `crate::arm::ArmPlant` the URDF arms'.
 //!
-//! Controllers plug in through [`TaskController`]; [`UmcController`] wraps `ucm_core::Umc` with
-//! the pantograph kinematics of `ucm_kinematics` (the controller's model) and a nominal inertia
-//! and torque model taken from the plant model scaled by `S` (the controller's belief).
+//! Deterministic: the only randomness (sensor noise, period jitter, dropped ticks) comes from
+//! [`crate::sensors::Pcg32`] streams seeded by the run's seed.
+//!
+//! Controllers plug in through [`TaskController`]; [`UmcController`] wraps `ucm_core::Umc`,
+//! under `ucm_core::Supervisor` by default ([`Guarded`]), with the pantograph kinematics of
+//! `ucm_kinematics` (the controller's model) and a nominal inertia and torque model taken from
+//! the plant model scaled by `S` (the controller's belief). [`umc_step`] is the one place where
+//! the simulation calls the controller's tick.
 
 use ucm_core::nalgebra::DMatrix;
 use ucm_core::{
-    AxisMode, ForceSource, NominalInertia, ParamError, TickInput, TorqueModel, Umc, UmcParams,
+    AxisMode, Fault, ForceSource, Kinematics, NominalInertia, ParamError, SafetyLimits, Supervisor,
+    TickInput, TickOutput, TorqueModel, Umc, UmcParams,
 };
 use ucm_kinematics::Pantograph;
 
 use crate::environment::Obstacle;
 use crate::pantograph::{PantographPlant, PlantState, task_velocity};
+use crate::record::{FaultEvent, RunRecord, columns as col};
+use crate::sensors::{ForceSensor, JointSensors, Pcg32, saturate};
 
 /// Largest number of task axes a [`StepInfo`] reports.
 pub const MAX_AXES: usize = 6;
@@ -59,6 +70,9 @@ pub struct StepInfo {
     pub force_used: [f64; MAX_AXES],
     /// `true` if the controller reported a fault this tick (it then wrote a safe torque).
     pub fault: bool,
+    /// The fault the supervisor holds latched after this tick, if the controller runs under
+    /// one (`None` otherwise).
+    pub latched: Option<Fault>,
 }
 
 /// A task-space controller in the loop. Two required methods.
@@ -74,6 +88,17 @@ pub trait TaskController {
     fn wants_force(&self) -> bool {
         true
     }
+
+    /// `true` if the controller runs under a supervisor. Default `false`.
+    fn supervised(&self) -> bool {
+        false
+    }
+
+    /// Clears a latched supervisor fault (`ucm_core::Supervisor::resume`) and returns it.
+    /// Default: nothing to clear.
+    fn resume(&mut self) -> Option<Fault> {
+        None
+    }
 }
 
 impl<T: TaskController + ?Sized> TaskController for &mut T {
@@ -85,6 +110,113 @@ impl<T: TaskController + ?Sized> TaskController for &mut T {
     }
     fn wants_force(&self) -> bool {
         (**self).wants_force()
+    }
+    fn supervised(&self) -> bool {
+        (**self).supervised()
+    }
+    fn resume(&mut self) -> Option<Fault> {
+        (**self).resume()
+    }
+}
+
+impl<T: TaskController + ?Sized> TaskController for Box<T> {
+    fn name(&self) -> &str {
+        (**self).name()
+    }
+    fn step(&mut self, obs: &Observation<'_>, torque: &mut [f64]) -> StepInfo {
+        (**self).step(obs, torque)
+    }
+    fn wants_force(&self) -> bool {
+        (**self).wants_force()
+    }
+    fn supervised(&self) -> bool {
+        (**self).supervised()
+    }
+    fn resume(&mut self) -> Option<Fault> {
+        (**self).resume()
+    }
+}
+
+/// The UMC as the simulation runs it: under the supervisor (the default of every scenario,
+/// example and `ucm simulate`) or bare (`--no-supervisor`, for comparison).
+#[allow(clippy::large_enum_variant)]
+pub enum Guarded<K, I, M> {
+    /// `ucm_core::Supervisor` around the controller.
+    Supervised(Supervisor<K, I, M>),
+    /// The controller alone.
+    Bare(Umc<K, I, M>),
+}
+
+impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Guarded<K, I, M> {
+    /// `umc` under a supervisor with `limits`, or bare when `limits` is `None`.
+    pub fn new(umc: Umc<K, I, M>, limits: Option<SafetyLimits>) -> Result<Self, ParamError> {
+        Ok(match limits {
+            Some(l) => Guarded::Supervised(Supervisor::new(umc, l)?),
+            None => Guarded::Bare(umc),
+        })
+    }
+
+    /// The controller.
+    pub fn umc(&self) -> &Umc<K, I, M> {
+        match self {
+            Guarded::Supervised(s) => s.controller(),
+            Guarded::Bare(u) => u,
+        }
+    }
+
+    /// The supervisor's latched fault (`None` when bare).
+    pub fn fault(&self) -> Option<Fault> {
+        match self {
+            Guarded::Supervised(s) => s.fault(),
+            Guarded::Bare(_) => None,
+        }
+    }
+
+    /// `Supervisor::resume` (bare: nothing to clear, returns `None`).
+    pub fn resume(&mut self) -> Option<Fault> {
+        match self {
+            Guarded::Supervised(s) => s.resume(),
+            Guarded::Bare(_) => None,
+        }
+    }
+}
+
+/// Whether and how a simulated UMC runs under `ucm_core::Supervisor`.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub enum Supervision {
+    /// Under the supervisor with the scenario's default limits ([`default_safety_limits`] of
+    /// its force references and speeds). The default.
+    #[default]
+    ScenarioDefault,
+    /// Under the supervisor with these limits.
+    Limits(SafetyLimits),
+    /// The bare controller (for comparison).
+    Off,
+}
+
+impl Supervision {
+    /// The limits to use, given the scenario's defaults (`None`: no supervisor).
+    pub fn limits(&self, scenario_default: SafetyLimits) -> Option<SafetyLimits> {
+        match self {
+            Supervision::ScenarioDefault => Some(scenario_default),
+            Supervision::Limits(l) => Some(l.clone()),
+            Supervision::Off => None,
+        }
+    }
+}
+
+/// Default supervisor limits of the simulated scenarios, from the largest force reference
+/// `f_max` (N) and the fastest reference speed `v_max` (m/s) of the run: contact-force fault at
+/// `10 f_max` (and at least 20 N), free-motion speed fault at `10 v_max` (and at least 1 m/s),
+/// the watchdog's default window `[0.2, 5] Δt`, no force-reference cap. Chosen so that the
+/// nominal runs never trip (checked by the tests: the paper's experiments and the arms' example
+/// applications latch no fault and keep their metrics) while a controller that pushes 10 × too
+/// hard or runs away is stopped.
+pub fn default_safety_limits(f_max: f64, v_max: f64) -> SafetyLimits {
+    SafetyLimits {
+        contact_force_fault: (10.0 * f_max).max(20.0),
+        free_speed_fault: (10.0 * v_max).max(1.0),
+        ..SafetyLimits::default()
     }
 }
 
@@ -175,8 +307,11 @@ impl TorqueModel for NominalTorque {
 
 /// The UMC (`ucm_core::Umc`) on the pantograph as a [`TaskController`], with the nominal
 /// inertia `I` and torque model `M` it believes in (default: the plant model, scaled).
+///
+/// Built bare; [`UmcController::supervised`] puts it under `ucm_core::Supervisor` (what
+/// `scenario::run_scenario` does by default).
 pub struct UmcController<I = ModelInertia, M = NominalTorque> {
-    umc: Umc<Pantograph, I, M>,
+    umc: Guarded<Pantograph, I, M>,
     out: ucm_core::TickOutput,
     name: String,
 }
@@ -193,10 +328,24 @@ impl<I: NominalInertia, M: TorqueModel> UmcController<I, M> {
         let umc = Umc::with_model(Pantograph::default(), inertia, model, params)?;
         let out = umc.new_output();
         Ok(Self {
-            umc,
+            umc: Guarded::Bare(umc),
             out,
             name: name.to_string(),
         })
+    }
+
+    /// The same controller under `ucm_core::Supervisor` with `limits` (`None`: stays bare).
+    pub fn supervised(self, limits: Option<SafetyLimits>) -> Result<Self, ParamError> {
+        let umc = match self.umc {
+            Guarded::Bare(u) => Guarded::new(u, limits)?,
+            g @ Guarded::Supervised(_) => g,
+        };
+        Ok(Self { umc, ..self })
+    }
+
+    /// The controller and its supervisor.
+    pub fn guarded(&self) -> &Guarded<Pantograph, I, M> {
+        &self.umc
     }
 }
 
@@ -218,7 +367,7 @@ impl UmcController {
         )?;
         let out = umc.new_output();
         Ok(Self {
-            umc,
+            umc: Guarded::Bare(umc),
             out,
             name: "umc".to_string(),
         })
@@ -238,20 +387,29 @@ impl<I: NominalInertia, M: TorqueModel> TaskController for UmcController<I, M> {
     }
 
     fn wants_force(&self) -> bool {
-        matches!(self.umc.params().force_source, ForceSource::Measured)
+        matches!(self.umc.umc().params().force_source, ForceSource::Measured)
     }
 
     fn step(&mut self, obs: &Observation<'_>, torque: &mut [f64]) -> StepInfo {
         umc_step(&mut self.umc, &mut self.out, obs, torque)
     }
+
+    fn supervised(&self) -> bool {
+        matches!(self.umc, Guarded::Supervised(_))
+    }
+
+    fn resume(&mut self) -> Option<Fault> {
+        self.umc.resume()
+    }
 }
 
-/// One UMC tick behind [`TaskController::step`]: the observation as a `TickInput`, the torque
-/// out, the per-axis modes and forces as a [`StepInfo`]. Shared by every UMC controller of the
-/// simulations (pantograph and URDF arms).
-pub fn umc_step<K: ucm_core::Kinematics, I: NominalInertia, M: TorqueModel>(
-    umc: &mut Umc<K, I, M>,
-    out: &mut ucm_core::TickOutput,
+/// One UMC tick behind [`TaskController::step`]: the observation as a `TickInput`, the
+/// controller's tick (through its supervisor when it has one), the torque out, the per-axis
+/// modes and forces as a [`StepInfo`]. Shared by every UMC controller of the simulations
+/// (pantograph and URDF arms): the one place the simulation calls `Umc::step`.
+pub fn umc_step<K: Kinematics, I: NominalInertia, M: TorqueModel>(
+    umc: &mut Guarded<K, I, M>,
+    out: &mut TickOutput,
     obs: &Observation<'_>,
     torque: &mut [f64],
 ) -> StepInfo {
@@ -266,11 +424,18 @@ pub fn umc_step<K: ucm_core::Kinematics, I: NominalInertia, M: TorqueModel>(
         force: obs.force,
         dt: obs.dt,
     };
-    let fault = umc.step(&input, out).is_err();
+    let (fault, latched) = match umc {
+        Guarded::Supervised(s) => {
+            let r = s.step(&input, out);
+            (r.is_err(), s.fault())
+        }
+        Guarded::Bare(u) => (u.step(&input, out).is_err(), None),
+    };
     torque.copy_from_slice(&out.torque);
     let mut info = StepInfo {
         axes: out.mode.len().min(MAX_AXES),
         fault,
+        latched,
         ..StepInfo::default()
     };
     for i in 0..info.axes {
@@ -370,4 +535,384 @@ impl PlantSim {
         }
         Ok(())
     }
+}
+
+/// What the sensors can see of a plant at its current state.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Sensed {
+    /// Tool (end-effector) position, m; `z = 0` for the planar pantograph.
+    pub p: [f64; 3],
+    /// Contact force the robot exerts on the environment (paper `F_e`), N, Cartesian axes.
+    pub f_e: [f64; 3],
+    /// Largest penetration depth, m.
+    pub depth: f64,
+    /// `true` if touching some obstacle.
+    pub touching: bool,
+}
+
+/// A simulated plant for [`run_loop`]: its state, one control period of integration with the
+/// torque held, and what the sensors see. Two plants: [`PlantSim`] (the pantograph) and
+/// `crate::arm::ArmPlant` (URDF arms).
+pub trait Plant {
+    /// Number of joints `n`.
+    fn dof(&self) -> usize;
+    /// True joint positions, rad (length `n`).
+    fn q(&self) -> &[f64];
+    /// True joint velocities, rad/s (length `n`).
+    fn qd(&self) -> &[f64];
+    /// Tool position and contact at time `t` (s) for the current state.
+    fn sense(&mut self, t: f64) -> Result<Sensed, PlantFault>;
+    /// Advances the state from `t` by `dt` (s) with `substeps` integration steps, joint torque
+    /// `tau` (N·m, length `n`) held (zero-order hold).
+    fn advance(&mut self, t: f64, dt: f64, substeps: usize, tau: &[f64]) -> Result<(), PlantFault>;
+}
+
+impl Plant for PlantSim {
+    fn dof(&self) -> usize {
+        2
+    }
+    fn q(&self) -> &[f64] {
+        &self.state.q
+    }
+    fn qd(&self) -> &[f64] {
+        &self.state.qd
+    }
+    fn sense(&mut self, t: f64) -> Result<Sensed, PlantFault> {
+        let s = self.state;
+        let g = self.plant.geometry(s.q).map_err(|_| PlantFault)?;
+        let c = self.contact_at(t, g.p, task_velocity(&g, s.qd));
+        Ok(Sensed {
+            p: [g.p[0], g.p[1], 0.0],
+            f_e: [c.f_e[0], c.f_e[1], 0.0],
+            depth: c.depth,
+            touching: c.touching,
+        })
+    }
+    fn advance(&mut self, t: f64, dt: f64, substeps: usize, tau: &[f64]) -> Result<(), PlantFault> {
+        PlantSim::advance(self, t, dt, substeps, [tau[0], tau[1]])
+    }
+}
+
+/// Where the force fed to the controller comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ForceFeed {
+    /// The exact contact force.
+    Ideal,
+    /// The F/T sensor model ([`crate::sensors::ForceSensorParams`]).
+    Sensor,
+    /// None: the controller's reaction force observer (`ForceSource::ReactionObserver`).
+    Rfob,
+}
+
+impl ForceFeed {
+    /// `ideal`, `sensor`, `rfob`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ForceFeed::Ideal => "ideal",
+            ForceFeed::Sensor => "sensor",
+            ForceFeed::Rfob => "rfob",
+        }
+    }
+}
+
+/// Sane bounds of a run: beyond them it stops and is flagged `diverged` (`docs/metrics.md`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounds {
+    /// Largest joint speed `|q̇_i|`, rad/s.
+    pub max_joint_speed: f64,
+    /// Largest joint angle `|q_i|`, rad.
+    pub max_joint_angle: f64,
+    /// Largest contact force on a Cartesian axis, N.
+    pub max_force: f64,
+    /// Largest penetration depth, m.
+    pub max_depth: f64,
+}
+
+/// A reference sample: what the controller is asked to do at one instant. Sized once by
+/// [`RefSample::new`]; a [`ReferenceSource`] overwrites it every tick.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RefSample {
+    /// Task reference `x_ref` (task coordinates: m, and a quaternion for pose tasks).
+    pub x: Vec<f64>,
+    /// `ẋ_ref` per task axis.
+    pub xd: Vec<f64>,
+    /// `ẍ_ref` per task axis.
+    pub xdd: Vec<f64>,
+    /// `F⁺_ref` per task axis, N (N·m), > 0.
+    pub f_pos: Vec<f64>,
+    /// `F⁻_ref` per task axis, N (N·m), < 0.
+    pub f_neg: Vec<f64>,
+    /// The tool position the reference stands for, m, Cartesian (recorded as `x_ref`, `y_ref`,
+    /// `z_ref`).
+    pub position: [f64; 3],
+}
+
+impl RefSample {
+    /// Zeros for `coords` task coordinates and `m` task axes.
+    pub fn new(coords: usize, m: usize) -> Self {
+        Self {
+            x: vec![0.0; coords],
+            xd: vec![0.0; m],
+            xdd: vec![0.0; m],
+            f_pos: vec![0.0; m],
+            f_neg: vec![0.0; m],
+            position: [0.0; 3],
+        }
+    }
+}
+
+/// A reference trajectory. Two required methods.
+pub trait ReferenceSource {
+    /// A sample of the right sizes (called once, at set-up).
+    fn sample(&self) -> RefSample;
+    /// The reference at `t` (s) into `r` (allocation-free).
+    fn at(&self, t: f64, r: &mut RefSample);
+}
+
+/// Configuration of one [`run_loop`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoopConfig {
+    /// Nominal control period, s.
+    pub dt: f64,
+    /// Integration substeps per control period.
+    pub substeps: usize,
+    /// Number of control periods.
+    pub ticks: usize,
+    /// Period jitter: each period is `dt (1 + jitter · u)`, `u` uniform in `[−1, 1]`.
+    pub jitter: f64,
+    /// Probability that a controller tick is dropped (the drive holds the last torque).
+    pub drop_rate: f64,
+    /// Seed of the jitter and drop streams.
+    pub seed: u64,
+    /// Record every n-th tick (≥ 1).
+    pub record_every: usize,
+    /// Where the force fed to the controller comes from (when it wants one).
+    pub force_feed: ForceFeed,
+    /// Feed the exact joint velocity instead of the estimate.
+    pub exact_velocity: bool,
+    /// The drive's torque limit per joint, N·m.
+    pub torque_limit: Vec<f64>,
+    /// Cartesian axes recorded (`x, y` = 2 for the pantograph; 3 for arms).
+    pub position_axes: usize,
+    /// Task axes 0..`force_axes` are Cartesian forces (the F/T reading is fed to them, and they
+    /// get the per-force-axis columns); the other task axes get zero force.
+    pub force_axes: usize,
+    /// Sane bounds.
+    pub bounds: Bounds,
+}
+
+/// The sensors of a run: joint encoders with the velocity estimate, and the F/T sensor
+/// (`force_axes` channels).
+#[derive(Clone, Debug)]
+pub struct LoopSensors {
+    /// Encoders, delay, velocity estimate.
+    pub joints: JointSensors,
+    /// The F/T sensor model.
+    pub force: ForceSensor,
+}
+
+fn fault_kind(f: &Fault) -> &'static str {
+    match f {
+        Fault::Tick(_) => "tick",
+        Fault::Period { .. } => "period",
+        Fault::ContactForce { .. } => "contact_force",
+        Fault::Speed { .. } => "speed",
+        _ => "other",
+    }
+}
+
+/// The one simulation loop. Per control tick: sense the plant, read the encoders (and the F/T
+/// sensor when the controller wants a force), build the [`Observation`], call the controller,
+/// saturate, record, then integrate the plant over the period with the torque held. A dropped
+/// tick (`drop_rate`) skips the controller; the next one sees the longer period. A fault the
+/// supervisor latches goes into `rec.supervisor_faults`. The run stops early, flagged
+/// `diverged`, when the plant cannot be evaluated or leaves `cfg.bounds`.
+///
+/// `rec` carries the header (scenario, controller, force source, obstacle outline); the loop
+/// fills the columns of [`crate::record::columns`], `max_depth_m` and the metrics of
+/// [`crate::metrics::fill`]. Every buffer is allocated before the first tick.
+pub fn run_loop<P, C, R>(
+    plant: &mut P,
+    ctrl: &mut C,
+    reference: &R,
+    sensors: &mut LoopSensors,
+    cfg: &LoopConfig,
+    mut rec: RunRecord,
+) -> RunRecord
+where
+    P: Plant + ?Sized,
+    C: TaskController + ?Sized,
+    R: ReferenceSource + ?Sized,
+{
+    let n = plant.dof();
+    let na = cfg.position_axes.min(3);
+    let nf = cfg.force_axes.min(na).min(MAX_AXES);
+    let wants_force = ctrl.wants_force();
+    rec.supervised = ctrl.supervised();
+    let mut r = reference.sample();
+    let m = r.f_pos.len();
+
+    // Column layout, fixed at set-up; filled by index in the loop (a map lookup per column
+    // per tick cost 10 % of the run), moved into the record at the end.
+    let mut names: Vec<String> = Vec::new();
+    for a in &col::AXES[..na] {
+        names.push(a.to_string());
+        names.push(col::reference(a));
+        names.push(col::force(a));
+    }
+    for a in &col::AXES[..nf] {
+        names.push(col::force_used(a));
+        names.push(col::force_ref_pos(a));
+        names.push(col::force_ref_neg(a));
+        names.push(col::mode(a));
+        if wants_force {
+            names.push(col::force_measured(a));
+        }
+    }
+    for i in 0..n {
+        names.push(col::tau(i));
+        names.push(col::q(i));
+        names.push(col::qd(i));
+    }
+    names.push(col::CONTACT.into());
+    names.push(col::DEPTH.into());
+    names.push(col::FAULT.into());
+    let cap = cfg.ticks / cfg.record_every.max(1) + 1;
+    rec.time.reserve(cap);
+    let mut cols: Vec<Vec<f64>> = names.iter().map(|_| Vec::with_capacity(cap)).collect();
+    let mut row = vec![0.0; names.len()];
+
+    let mut jitter_rng = Pcg32::new(cfg.seed, 0x7177E5);
+    let mut drop_rng = Pcg32::new(cfg.seed, 0xD409);
+    let mut info = StepInfo::default();
+    let mut q_meas = vec![0.0; n];
+    let mut qd_est = vec![0.0; n];
+    let mut tau = vec![0.0; n];
+    let mut f_sensor = vec![0.0; nf];
+    let mut f_task = vec![0.0; m];
+    let mut t = 0.0;
+    let mut dt_prev = cfg.dt;
+    let mut diverged = false;
+    let mut max_depth: f64 = 0.0;
+    let mut latched: Option<Fault> = None;
+    for k in 0..cfg.ticks {
+        let Ok(c) = plant.sense(t) else {
+            diverged = true;
+            break;
+        };
+        max_depth = max_depth.max(c.depth);
+        let dropped = cfg.drop_rate > 0.0 && k > 0 && drop_rng.next_f64() < cfg.drop_rate;
+        reference.at(t, &mut r);
+        if !dropped {
+            let v = sensors.joints.read(plant.q(), dt_prev, &mut q_meas);
+            if cfg.exact_velocity {
+                qd_est.copy_from_slice(plant.qd());
+            } else {
+                qd_est.copy_from_slice(v);
+            }
+            let force: Option<&[f64]> = if !wants_force {
+                None
+            } else {
+                match cfg.force_feed {
+                    ForceFeed::Ideal => f_sensor.copy_from_slice(&c.f_e[..nf]),
+                    ForceFeed::Sensor | ForceFeed::Rfob => {
+                        sensors.force.read(&c.f_e[..nf], dt_prev, &mut f_sensor)
+                    }
+                }
+                f_task.fill(0.0);
+                f_task[..nf].copy_from_slice(&f_sensor);
+                Some(&f_task)
+            };
+            let obs = Observation {
+                t,
+                dt: dt_prev,
+                q: &q_meas,
+                qd: &qd_est,
+                force,
+                x_ref: &r.x,
+                xd_ref: &r.xd,
+                xdd_ref: &r.xdd,
+                f_pos: &r.f_pos,
+                f_neg: &r.f_neg,
+            };
+            info = ctrl.step(&obs, &mut tau);
+            saturate(&mut tau, &cfg.torque_limit);
+            dt_prev = 0.0;
+            if info.latched != latched {
+                if let Some(f) = info.latched {
+                    rec.supervisor_faults.push(FaultEvent {
+                        time_s: t,
+                        kind: fault_kind(&f).to_string(),
+                        detail: f.to_string(),
+                    });
+                }
+                latched = info.latched;
+            }
+        }
+
+        if k % cfg.record_every == 0 {
+            rec.time.push(t);
+            let mut j = 0;
+            let mut put = |v: f64| {
+                row[j] = v;
+                j += 1;
+            };
+            for a in 0..na {
+                put(c.p[a]);
+                put(r.position[a]);
+                put(c.f_e[a]);
+            }
+            for a in 0..nf {
+                put(info.force_used[a]);
+                put(r.f_pos[a]);
+                put(r.f_neg[a]);
+                put(f64::from(info.mode[a]));
+                if wants_force {
+                    put(f_sensor[a]);
+                }
+            }
+            let (q, qd) = (plant.q(), plant.qd());
+            for i in 0..n {
+                put(tau[i]);
+                put(q[i]);
+                put(qd[i]);
+            }
+            put(if c.touching { 1.0 } else { 0.0 });
+            put(c.depth);
+            put(if info.fault { 1.0 } else { 0.0 });
+            for (column, &v) in cols.iter_mut().zip(&row) {
+                column.push(v);
+            }
+        }
+
+        let dt_k = if cfg.jitter > 0.0 {
+            cfg.dt * (1.0 + cfg.jitter * (2.0 * jitter_rng.next_f64() - 1.0))
+        } else {
+            cfg.dt
+        };
+        if plant.advance(t, dt_k, cfg.substeps, &tau).is_err() {
+            diverged = true;
+            break;
+        }
+        t += dt_k;
+        // The period the next controller tick sees: all the time since the last one.
+        dt_prev += dt_k;
+        let b = &cfg.bounds;
+        let (q, qd) = (plant.q(), plant.qd());
+        let sane = q.iter().chain(qd).all(|v| v.is_finite())
+            && qd.iter().all(|v| v.abs() < b.max_joint_speed)
+            && q.iter().all(|v| v.abs() < b.max_joint_angle)
+            && c.f_e.iter().all(|f| f.abs() < b.max_force)
+            && c.depth < b.max_depth;
+        if !sane {
+            diverged = true;
+            break;
+        }
+    }
+    for (name, column) in names.into_iter().zip(cols) {
+        rec.columns.insert(name, column);
+    }
+    rec.metrics.insert("max_depth_m".into(), max_depth);
+    crate::metrics::fill(&mut rec, diverged);
+    rec
 }

@@ -411,3 +411,55 @@ fn fault_injection_is_reported() {
         assert!(!rec.metrics["max_abs_torque_nm"].is_nan());
     }
 }
+
+/// The URDF arm plant (`arm::ArmPlant`, RK4 with the loop's default 10 substeps per 1 ms
+/// period) conserves kinetic + potential energy when free, unforced and frictionless: the
+/// Panda and the UR5 swinging under gravity from the example configurations, 1 s.
+#[test]
+fn arm_energy_is_conserved() {
+    use ucm_robots::arm::{ArmPlant, ArmRobot, ArmScenario};
+    use ucm_robots::sim::Plant;
+    for (s, qd) in [
+        (
+            ArmScenario::panda_table(),
+            vec![0.5, -0.4, 0.3, 0.6, -0.5, 0.4, 0.8],
+        ),
+        (
+            ArmScenario::ur5_wall(),
+            vec![0.4, -0.3, 0.5, 0.6, -0.4, 0.7],
+        ),
+    ] {
+        let robot = ArmRobot::load(&s).unwrap();
+        let mut plant = ArmPlant::new(&robot, &s.q0, Vec::new()).unwrap();
+        plant.friction = false;
+        plant.set_velocity(&qd);
+        let e0 = plant.energy();
+        let tau = vec![0.0; qd.len()];
+        let mut worst: f64 = 0.0;
+        let mut scale: f64 = 0.0;
+        for k in 0..1000 {
+            plant.advance(k as f64 * 1e-3, 1e-3, 10, &tau).unwrap();
+            let e = plant.energy();
+            worst = worst.max((e - e0).abs());
+            scale = scale.max(0.5 * e.abs());
+        }
+        let moved = plant
+            .q()
+            .iter()
+            .zip(&s.q0)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        println!(
+            "{}: energy drift over 1 s {worst:.3e} J (E0 = {e0:.4} J), largest joint excursion {moved:.2} rad",
+            s.name
+        );
+        // Relative to the energy exchanged (the robot falls under gravity: E0 alone can be
+        // near zero depending on the potential's origin).
+        assert!(
+            worst < 1e-6 * (e0.abs() + scale).max(1.0),
+            "{}: drift {worst:e} J",
+            s.name
+        );
+        assert!(moved > 0.2, "{}: the motion was not trivial", s.name);
+    }
+}

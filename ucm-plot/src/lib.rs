@@ -14,7 +14,7 @@
 //! # use std::path::Path;
 //! # fn run() -> Result<(), Box<dyn std::error::Error>> {
 //! # let record = ucm_robots::record::RunRecord::default();
-//! let files = ucm_robots::plot::plot_planar_run(&record, Path::new("out/exp1_sensor"))?;
+//! let files = ucm_plot::plot_planar_run(&record, Path::new("out/exp1_sensor"))?;
 //! assert_eq!(files.len(), 2); // out/exp1_sensor.png, out/exp1_sensor.svg
 //! # Ok(())
 //! # }
@@ -29,7 +29,7 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
 
-use crate::record::{RunRecord, columns};
+use ucm_robots::record::{RunRecord, columns};
 
 /// Size of the PNG images (and of the SVG canvas), pixels.
 pub const PNG_SIZE: (u32, u32) = (1600, 1200);

@@ -6,10 +6,10 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use ucm_plot::{PNG_SIZE, PlotError, plot_overlay, plot_planar_run, plot_timeseries};
 use ucm_robots::output::{
     markdown_table, metrics_json, summary_table, write_csv, write_metrics_json,
 };
-use ucm_robots::plot::{PNG_SIZE, PlotError, plot_overlay, plot_planar_run, plot_timeseries};
 use ucm_robots::record::{RunRecord, columns as col};
 
 /// A fresh directory under the system temp dir, removed on drop unless
