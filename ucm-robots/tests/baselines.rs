@@ -67,7 +67,7 @@ fn switching_baseline_on_the_panda_table() {
     let mut ctrl = arm_baseline(BaselineKind::Switching, &panda).unwrap();
     let rec = run_arm_with(&panda, &ArmOptions::default(), ctrl.as_mut()).unwrap();
     assert_eq!(rec.flags.get("diverged"), Some(&false));
-    assert!(rec.column("mode").unwrap().contains(&-1.0));
+    assert!(rec.column("mode_z").unwrap().contains(&-1.0));
     let err = rec.metrics["force_rms_error_rel"];
     assert!(err < 0.05, "force error {err}");
 }

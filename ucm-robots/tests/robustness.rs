@@ -11,6 +11,7 @@ use ucm_robots::environment::Shape;
 use ucm_robots::pantograph::PlantParams;
 use ucm_robots::record::RunRecord;
 use ucm_robots::scenario::{Scenario, ScenarioOptions, TorqueLimit, run_scenario};
+use ucm_robots::sim::Supervision;
 
 const MAX_PEAK: f64 = 2.0;
 const MAX_FORCE_ERR: f64 = 0.10;
@@ -149,15 +150,31 @@ fn period_jitter_20_percent() {
     }
 }
 
+/// The controller alone (no supervisor) rides through dropped ticks. Under the supervisor (the
+/// default) a run of consecutive drops longer than the watchdog's window (`5 Δt`) latches a
+/// `period` fault: at a drop rate of 0.2 that happens (four drops in a row has probability
+/// 0.2⁴ per tick), at 0.01 it does not.
 #[test]
 fn dropped_ticks() {
     for p in [0.01, 0.05, 0.2] {
         let r = run(ScenarioOptions {
             drop_rate: p,
+            supervisor: Supervision::Off,
             ..ScenarioOptions::default()
         });
         assert_bounded(&format!("drop rate {p}"), &r);
     }
+    let calm = run(ScenarioOptions {
+        drop_rate: 0.01,
+        ..ScenarioOptions::default()
+    });
+    assert!(calm.supervisor_faults.is_empty(), "{:?}", calm.supervisor_faults);
+    let stale = run(ScenarioOptions {
+        drop_rate: 0.2,
+        ..ScenarioOptions::default()
+    });
+    assert_eq!(stale.supervisor_faults.len(), 1);
+    assert_eq!(stale.supervisor_faults[0].kind, "period");
 }
 
 /// Actuator saturation and recovery: the continuous (thermal) torque limit, starting 3 cm
