@@ -18,14 +18,15 @@ fn run(s: ArmScenario) -> ucm_robots::record::RunRecord {
     assert!(!rec.flags["diverged"], "{} diverged", s.name);
     // Under the supervisor (the default), with its default limits: nothing latches.
     assert!(rec.supervised);
-    assert!(rec.supervisor_faults.is_empty(), "{:?}", rec.supervisor_faults);
+    assert!(
+        rec.supervisor_faults.is_empty(),
+        "{:?}",
+        rec.supervisor_faults
+    );
     // The shared metrics function gives the arms the contact metrics too.
     println!(
         "{}: settle {:.4} s, force err in contact {:.4}, max depth {:.2e} m",
-        s.name,
-        m["settle_time_s"],
-        m["force_rms_error_rel_contact"],
-        m["max_depth_m"]
+        s.name, m["settle_time_s"], m["force_rms_error_rel_contact"], m["max_depth_m"]
     );
     assert!(m["settle_time_s"].is_finite() && m["settle_time_s"] < 0.5);
     assert!(m["force_rms_error_rel_contact"].is_finite());

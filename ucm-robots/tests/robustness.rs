@@ -168,7 +168,11 @@ fn dropped_ticks() {
         drop_rate: 0.01,
         ..ScenarioOptions::default()
     });
-    assert!(calm.supervisor_faults.is_empty(), "{:?}", calm.supervisor_faults);
+    assert!(
+        calm.supervisor_faults.is_empty(),
+        "{:?}",
+        calm.supervisor_faults
+    );
     let stale = run(ScenarioOptions {
         drop_rate: 0.2,
         ..ScenarioOptions::default()
