@@ -7,8 +7,12 @@
 //! `<out>/summary.md`, and it prints the summary table.
 //!
 //! ```text
-//! cargo run --release --example paper_experiments [-- --out DIR]
+//! cargo run --release --example paper_experiments [-- --out DIR] [--no-supervisor]
 //! ```
+//!
+//! The UMC runs under `ucm_core::Supervisor` with the scenarios' default limits (a latched fault
+//! is printed and listed in the run's JSON, `supervisor_faults`); `--no-supervisor` runs the
+//! bare controller, for comparison.
 
 use std::error::Error;
 use std::io::Write;
@@ -19,11 +23,13 @@ use ucm::plot::{plot_overlay, plot_planar_run};
 use ucm::robots::output::{markdown_table, summary_table, write_csv, write_metrics_json};
 use ucm::robots::record::RunRecord;
 use ucm::robots::scenario::{ForceFeed, Scenario, ScenarioOptions, run_scenario};
+use ucm::robots::sim::Supervision;
 
-const USAGE: &str = "usage: paper_experiments [--out DIR]   (default DIR: out)";
+const USAGE: &str = "usage: paper_experiments [--out DIR] [--no-supervisor]   (default DIR: out)";
 
-fn parse_args() -> Result<PathBuf, String> {
+fn parse_args() -> Result<(PathBuf, Supervision), String> {
     let mut out = PathBuf::from("out");
+    let mut supervisor = Supervision::ScenarioDefault;
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
         match arg.as_str() {
@@ -33,6 +39,7 @@ fn parse_args() -> Result<PathBuf, String> {
                     .map(PathBuf::from)
                     .ok_or_else(|| format!("--out needs a directory\n{USAGE}"))?;
             }
+            "--no-supervisor" => supervisor = Supervision::Off,
             "--help" | "-h" => {
                 println!("{USAGE}");
                 std::process::exit(0);
@@ -40,7 +47,7 @@ fn parse_args() -> Result<PathBuf, String> {
             other => return Err(format!("unknown argument `{other}`\n{USAGE}")),
         }
     }
-    Ok(out)
+    Ok((out, supervisor))
 }
 
 /// Writes the CSV, JSON, PNG and SVG of one run; returns the paths.
@@ -57,7 +64,7 @@ fn write_run(record: &RunRecord, out: &Path) -> Result<Vec<PathBuf>, Box<dyn Err
 }
 
 fn main() -> Result<(), Box<dyn Error>> {
-    let out = parse_args()?;
+    let (out, supervisor) = parse_args()?;
     std::fs::create_dir_all(&out)?;
     let scenarios = [Scenario::exp1(), Scenario::exp2(), Scenario::exp3()];
     let sources = [ForceFeed::Sensor, ForceFeed::Rfob];
@@ -68,6 +75,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         for &source in &sources {
             let opts = ScenarioOptions {
                 force_source: source,
+                supervisor: supervisor.clone(),
                 ..ScenarioOptions::default()
             };
             print!(
@@ -89,6 +97,12 @@ fn main() -> Result<(), Box<dyn Error>> {
                 record.time.len(),
                 t1.elapsed().as_secs_f64()
             );
+            for f in &record.supervisor_faults {
+                println!(
+                    "    supervisor fault at {:.4} s: {} ({})",
+                    f.time_s, f.kind, f.detail
+                );
+            }
             records.push(record);
         }
     }

@@ -465,9 +465,9 @@ fn task_kinematics(s: &ArmScenario, chain: &SerialChain) -> Result<Box<dyn Kinem
 impl ArmScenario {
     /// The supervisor's default limits for this scenario ([`default_safety_limits`]): from the
     /// largest Cartesian force reference and the fastest tool reference speed over the run
-    /// (sampled every control period). Contact-force fault at 100 N (planar arm and Panda; their
-    /// references are 5 N and 10 N; the floor is 20 N) and 120 N (UR5, up to 12 N); speed fault
-    /// at 1 m/s (the floor; the references move at most 0.16 m/s).
+    /// (sampled every control period): contact-force fault at 50 N (planar arm, 5 N
+    /// references), 100 N (Panda, 10 N) and 120 N (UR5, up to 12 N); speed fault at 10 × the
+    /// fastest tool reference speed (at least 1 m/s).
     pub fn safety_limits(&self, x0: &[f64], m: usize) -> SafetyLimits {
         let mut r = RefSample::new(x0.len(), m);
         let (mut f_max, mut v_max): (f64, f64) = (0.0, 0.0);

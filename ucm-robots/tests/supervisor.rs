@@ -5,9 +5,7 @@
 
 use ucm_core::{Fault, SafetyLimits};
 use ucm_robots::record::RunRecord;
-use ucm_robots::scenario::{
-    ForceFeed, Scenario, ScenarioOptions, run_scenario, run_with, tuned_params,
-};
+use ucm_robots::scenario::{ForceFeed, Scenario, ScenarioOptions, run_scenario, run_with};
 use ucm_robots::sim::{Observation, StepInfo, Supervision, TaskController, UmcController};
 
 /// A controller that makes one tick late (period × `late_factor` at `late_at`) and calls
@@ -275,6 +273,5 @@ fn late_tick_trips_the_watchdog_and_resume_restores_control() {
 
 fn tuned_limit(scenario: &Scenario, opts: &ScenarioOptions) -> Vec<f64> {
     let plant = ucm_robots::pantograph::PantographPlant::new(scenario.plant);
-    let _ = tuned_params();
     scenario.controller_params(opts, &plant).torque_limit
 }
