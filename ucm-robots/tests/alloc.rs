@@ -1,11 +1,12 @@
 //! The supervised control tick of the simulation allocates nothing: a counting global
 //! allocator over the UMC under `ucm_core::Supervisor` behind `sim::umc_step` (pantograph and
 //! Panda), including ticks while a fault is latched, and over the RK4 arm plant's period.
-//! One test in this binary, so no other test thread allocates while it counts.
+//! Allocations are counted per thread (the test harness's own thread may allocate while the
+//! test runs, which would make a global count flaky under load).
 #![allow(unsafe_code)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use ucm_robots::arm::{ArmPlant, ArmRobot, ArmScenario, ArmUmcController};
 use ucm_robots::pantograph::PantographPlant;
@@ -14,19 +15,30 @@ use ucm_robots::sim::{Observation, Plant, TaskController, UmcController};
 
 struct Counting;
 
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    // Const-initialised, no destructor: touching it never allocates.
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn bump() {
+    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+}
+
+fn allocs() -> usize {
+    ALLOCS.with(Cell::get)
+}
 
 // SAFETY: forwards to the system allocator; only counts.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        bump();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        bump();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -35,11 +47,11 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 fn count<F: FnMut(usize)>(steps: usize, mut f: F) -> usize {
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = allocs();
     for k in 0..steps {
         f(k);
     }
-    ALLOCS.load(Ordering::SeqCst) - before
+    allocs() - before
 }
 
 #[test]
