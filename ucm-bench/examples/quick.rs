@@ -4,6 +4,6 @@
 static A: ucm_bench::alloc::Counting = ucm_bench::alloc::Counting;
 
 fn main() {
-    let r = ucm_bench::quick(Some(&ucm_bench::alloc::count));
+    let r = ucm_bench::quick();
     println!("{r:#?}");
 }

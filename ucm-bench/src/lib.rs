@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use nalgebra::DMatrix;
-use ucm_core::{ConstantInertia, TickInput, TickOutput, Umc, UmcParams};
+use ucm_core::{ConstantInertia, TickInput, TickOutput, Umc, UmcParams, UmcState};
 use ucm_kinematics::{ChainDynamics, ModelInertia, Pantograph, Pose6, SerialChain, UrdfModel};
 
 pub mod alloc;
@@ -32,6 +32,7 @@ pub trait Workload {
 /// The pantograph with Table 1 gains, analytic kinematics, constant diagonal inertia.
 pub struct PantographTick {
     umc: Umc<Pantograph, ConstantInertia>,
+    state: UmcState<Pantograph, ConstantInertia, ()>,
     out: TickOutput,
     q0: [f64; 2],
 }
@@ -45,7 +46,13 @@ impl PantographTick {
         p.torque_limit = vec![1.5, 1.5];
         let umc = Umc::new(pan, ConstantInertia::diagonal(&[0.01, 0.01]), p).expect("params");
         let out = umc.new_output();
-        Self { umc, out, q0 }
+        let state = umc.new_state();
+        Self {
+            umc,
+            state,
+            out,
+            q0,
+        }
     }
 }
 
@@ -71,7 +78,7 @@ impl Workload for PantographTick {
             force: Some(&[0.0, 0.1]),
             dt: 200e-6,
         };
-        let _ = self.umc.step(&input, &mut self.out);
+        let _ = self.umc.step(&mut self.state, &input, &mut self.out);
     }
 }
 
@@ -87,8 +94,9 @@ pub const PANDA_Q: [f64; 7] = [0.1, -0.5, 0.2, -2.0, 0.1, 1.6, 0.7];
 
 /// The Panda with a 6-D pose task; inertia constant (the diagonal of A(q₀)) or from the model
 /// (CRBA every tick).
-pub struct PandaTick<I> {
+pub struct PandaTick<I: ucm_core::NominalInertia> {
     umc: Umc<Pose6, I>,
+    state: UmcState<Pose6, I, ()>,
     out: TickOutput,
     x_ref: [f64; 7],
 }
@@ -102,8 +110,9 @@ fn panda_params() -> UmcParams {
 fn panda_reference(chain: &SerialChain) -> [f64; 7] {
     let mut jac = DMatrix::zeros(6, 7);
     let mut x = [0.0; 7];
-    let mut pose = Pose6::new(chain.clone());
-    ucm_core::Kinematics::forward(&mut pose, &PANDA_Q, &mut x, &mut jac).expect("fk");
+    let pose = Pose6::new(chain.clone());
+    let mut scratch = ucm_core::Kinematics::new_scratch(&pose);
+    ucm_core::Kinematics::forward(&pose, &mut scratch, &PANDA_Q, &mut x, &mut jac).expect("fk");
     x[2] -= 0.01;
     x
 }
@@ -124,7 +133,13 @@ impl PandaTick<ConstantInertia> {
         )
         .expect("params");
         let out = umc.new_output();
-        Self { umc, out, x_ref }
+        let state = umc.new_state();
+        Self {
+            umc,
+            state,
+            out,
+            x_ref,
+        }
     }
 }
 
@@ -137,7 +152,13 @@ impl PandaTick<ModelInertia> {
         let umc =
             Umc::new(Pose6::new(chain), ModelInertia(dynamics), panda_params()).expect("params");
         let out = umc.new_output();
-        Self { umc, out, x_ref }
+        let state = umc.new_state();
+        Self {
+            umc,
+            state,
+            out,
+            x_ref,
+        }
     }
 }
 
@@ -159,7 +180,7 @@ impl<I: ucm_core::NominalInertia> Workload for PandaTick<I> {
             force: Some(&[0.0, 0.0, 1.0, 0.0, 0.0, 0.0]),
             dt: 1e-3,
         };
-        let _ = self.umc.step(&input, &mut self.out);
+        let _ = self.umc.step(&mut self.state, &input, &mut self.out);
     }
 }
 
@@ -273,14 +294,17 @@ pub fn median_ns(w: &mut dyn Workload, warmup: usize, batches: usize, per_batch:
     times[times.len() / 2]
 }
 
-/// Heap allocations over `iterations` runs of `w`, counted by `counter` (see [`alloc`]).
-pub fn allocations(w: &mut dyn Workload, iterations: usize, counter: &dyn Fn() -> usize) -> usize {
+/// Heap allocations on this thread over `iterations` runs of `w` (after one unmeasured run),
+/// counted by the workspace's counting allocator ([`alloc`]; it must be the global allocator
+/// of the binary).
+pub fn allocations(w: &mut dyn Workload, iterations: usize) -> usize {
     w.run(0);
-    let before = counter();
-    for k in 1..=iterations {
-        w.run(k);
-    }
-    counter() - before
+    let ((), counted) = ucm_testkit::measure(|| {
+        for k in 1..=iterations {
+            w.run(k);
+        }
+    });
+    counted.calls
 }
 
 /// The numbers `ucm bench --json` prints (keys as named by the performance issue).
@@ -304,20 +328,20 @@ pub struct Report {
 }
 
 /// A quick run (a few seconds in all) of the tick, kinematics and simulation measurements.
-/// `counter`: the allocation counter of a [`alloc::Counting`] global allocator, if installed.
-pub fn quick(counter: Option<&dyn Fn() -> usize>) -> Report {
+/// Allocations are counted if [`alloc::Counting`] is the global allocator.
+pub fn quick() -> Report {
     let (warmup, batches, per) = (2_000, 31, 2_000);
     let mut pan = PantographTick::new();
     let mut pc = PandaTick::constant();
     let mut pm = PandaTick::model();
     let mut ours = UrdfFkJacobian::new();
     let mut theirs = KFkJacobian::new();
-    let allocations_per_tick = counter.map(|c| {
+    let allocations_per_tick = ucm_testkit::is_installed().then(|| {
         let n = 10_000;
         let worst = [
-            allocations(&mut pan, n, c),
-            allocations(&mut pc, n, c),
-            allocations(&mut pm, n, c),
+            allocations(&mut pan, n),
+            allocations(&mut pc, n),
+            allocations(&mut pm, n),
         ]
         .into_iter()
         .max()

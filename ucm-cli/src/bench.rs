@@ -15,7 +15,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
     if !a.json {
         eprintln!("measuring (a few seconds)...");
     }
-    let r = ucm_bench::quick(Some(&ucm_bench::alloc::count));
+    let r = ucm_bench::quick();
     if a.json {
         println!("{}", serde_json::to_string(&r)?);
     } else {

@@ -6,13 +6,10 @@ use alloc::vec::Vec;
 use nalgebra::DMatrix;
 
 use crate::error::{InputField, ParamError, TickError};
-use crate::linalg::{
-    cholesky_in_place, cholesky_solve_in_place, gram, is_diagonal, mat_tr_vec, mat_vec,
-};
-use crate::params::{
-    ConvergenceLaw, Discretization, ForceSource, TaskAlpha, UmcParams, VelocitySource,
-};
+use crate::linalg::{cholesky_in_place, mat_vec};
+use crate::params::{Discretization, ForceSource, TaskAlpha, UmcParams, VelocitySource};
 use crate::plugin::{Kinematics, KinematicsDims, NominalInertia, TorqueModel};
+use crate::stages::{self, InertiaFactor};
 
 /// The state of one task axis in a tick: which branch of (27) `η_i` took.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -68,6 +65,8 @@ pub struct TickInput<'a> {
 }
 
 /// Where a tick writes its torque and diagnostics. Allocate once with [`Umc::new_output`].
+///
+/// Fields are public so that the [`stages`](crate::stages) can be called on them directly.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TickOutput {
     /// Joint torque (force) command `T` of (4) after the torque limit, N·m or N (length `n`).
@@ -109,30 +108,39 @@ pub struct TickOutput {
     pub speed_limited: bool,
 }
 
-/// The universal motion controller.
+/// The universal motion controller: the model half.
 ///
 /// Generic over the robot's [`Kinematics`] `K`, its [`NominalInertia`] `I`, and an optional
 /// [`TorqueModel`] `M` (gravity, Coriolis, friction) used by the reaction force observer and to
-/// seed the DOB. Build once with [`Umc::new`] (this is the only place that allocates), then call
-/// [`Umc::step`] every period.
+/// seed the DOB. Like Pinocchio's `Model`, a `Umc` holds only what does not change while the
+/// robot runs (validated parameters, dimensions, the providers) and is never modified by a
+/// tick. Everything a tick writes lives in a [`UmcState`] made by [`Umc::new_state`] and owned
+/// by the caller (Pinocchio's `Data`). Build once with [`Umc::new`], make the state and the
+/// output once, then call [`Umc::step`] every period: only set-up allocates.
 pub struct Umc<K, I, M = ()> {
     params: UmcParams,
     kin: K,
     inertia: I,
     model: M,
     dims: KinematicsDims,
-    st: State,
+    /// `A_n` at `q = 0` if it was valid there (the initial value of every state's inertia).
+    a_n0: Option<DMatrix<f64>>,
 }
 
-/// Every buffer the tick writes, sized once.
-struct State {
+/// The mutable half of a controller: every buffer and every observer memory a tick writes,
+/// and the providers' scratch (see [`Kinematics::Scratch`]). Made by [`Umc::new_state`],
+/// sized once; a state belongs to the controller that made it
+/// ([`TickError::StateBuffers`] otherwise).
+pub struct UmcState<K: Kinematics, I: NominalInertia, M: TorqueModel> {
+    kin_scratch: K::Scratch,
+    inertia_scratch: I::Scratch,
+    model_scratch: M::Scratch,
+    n: usize,
+    m: usize,
     initialized: bool,
     /// `false` after a failed tick: the next tick re-synchronises the finite differences
     /// instead of advancing the observers.
     synced: bool,
-    inertia_factored: bool,
-    /// `A_n` is diagonal: solves are divisions.
-    inertia_diagonal: bool,
     has_model: bool,
     /// Period the filter coefficients were computed for.
     coeff_dt: f64,
@@ -141,9 +149,11 @@ struct State {
     /// σ-observer poles for α = 1 and α = ρ D_en (per task axis or per joint).
     a_sigma_free: Vec<f64>,
     a_sigma_sat: Vec<f64>,
+    /// The poles and loop gains of this tick's σ-observer, per axis.
+    a_sigma: Vec<f64>,
+    alpha_sigma: Vec<f64>,
     jac: DMatrix<f64>,
-    a_n: DMatrix<f64>,
-    a_chol: DMatrix<f64>,
+    inertia: InertiaFactor,
     /// `A_n⁻¹ Jᵀ` (n × m).
     y: DMatrix<f64>,
     /// `J A_n⁻¹ Jᵀ + λ² I`, factored.
@@ -167,10 +177,10 @@ struct State {
     tmp_m: Vec<f64>,
     posture: Vec<f64>,
     sigma_prev: Vec<f64>,
-    alpha_prev: Vec<f64>,
     /// Acceleration fed to the σ-observer last tick: task (consistent) or joint (literal).
     u_prev: Vec<f64>,
-    /// Known part of σ̇_dis fed forward last tick (consistent mode).
+    /// Known part of σ̇_dis (16) this tick and last tick (consistent mode).
+    known: Vec<f64>,
     known_prev: Vec<f64>,
     sigma_dis_hat: Vec<f64>,
     t_dis_hat: Vec<f64>,
@@ -179,6 +189,48 @@ struct State {
     offset: Vec<f64>,
     /// Its rate.
     delta_dot: Vec<f64>,
+}
+
+impl<K: Kinematics, I: NominalInertia, M: TorqueModel> UmcState<K, I, M> {
+    /// Forgets all observer state; the next tick starts as the first one did. The last torque
+    /// is kept, so the torque-rate limit stays continuous across a reset.
+    pub fn reset(&mut self) {
+        self.initialized = false;
+        self.synced = false;
+        for v in [
+            &mut self.t_dis_hat,
+            &mut self.t_ext_hat,
+            &mut self.sigma_dis_hat,
+            &mut self.u_prev,
+            &mut self.known_prev,
+        ] {
+            v.fill(0.0);
+        }
+    }
+
+    /// Tells the state which torque was applied last tick (when something after the
+    /// controller replaced its output), so that the DOB and the torque-rate limit use it.
+    /// Ignored if `torque` has the wrong length or a non-finite entry.
+    pub fn set_previous_torque(&mut self, torque: &[f64]) {
+        if torque.len() == self.n && torque.iter().all(|t| t.is_finite()) {
+            self.torque_prev.copy_from_slice(torque);
+        }
+    }
+
+    /// The torque output last tick (N·m, N), the reference of the torque-rate limit.
+    pub fn previous_torque(&self) -> &[f64] {
+        &self.torque_prev
+    }
+
+    /// The DOB estimate `T̂_dis` of (3) (N·m, N).
+    pub fn t_dis_hat(&self) -> &[f64] {
+        &self.t_dis_hat
+    }
+
+    /// The kinematics provider's scratch.
+    pub fn kinematics_scratch(&mut self) -> &mut K::Scratch {
+        &mut self.kin_scratch
+    }
 }
 
 impl<K: Kinematics, I: NominalInertia> Umc<K, I, ()> {
@@ -193,12 +245,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
     /// kinematics' dimensions and checks a constant `A_n` for symmetry and positive
     /// definiteness (a configuration-dependent one is checked at every tick:
     /// [`TickError::Inertia`]).
-    pub fn with_model(
-        kin: K,
-        mut inertia: I,
-        model: M,
-        params: UmcParams,
-    ) -> Result<Self, ParamError> {
+    pub fn with_model(kin: K, inertia: I, model: M, params: UmcParams) -> Result<Self, ParamError> {
         let dims = kin.dims();
         params.validate(dims)?;
         if dims.coords < dims.task {
@@ -207,10 +254,11 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 task: dims.task,
             });
         }
-        let (n, m) = (dims.dof, dims.task);
+        let n = dims.dof;
         let q0 = vec![0.0; n];
         let mut a_n = DMatrix::zeros(n, n);
-        inertia.inertia(&q0, &mut a_n);
+        let mut scratch = inertia.new_scratch();
+        inertia.inertia(&mut scratch, &q0, &mut a_n);
         let mut a_chol = a_n.clone();
         let symmetric = (0..n).all(|i| {
             (0..n).all(|j| {
@@ -218,62 +266,19 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()))
             })
         });
-        if !symmetric || !cholesky_in_place(&mut a_chol) {
-            if inertia.is_constant() {
-                return Err(ParamError::InertiaNotPositiveDefinite);
-            }
-            // A configuration-dependent inertia is checked at every tick instead (q = 0 may not
-            // even be a valid configuration, e.g. of a closed chain).
-            a_n.fill(0.0);
-            a_chol.fill(0.0);
+        let valid = symmetric && cholesky_in_place(&mut a_chol);
+        if !valid && inertia.is_constant() {
+            return Err(ParamError::InertiaNotPositiveDefinite);
         }
-        let lit = params.task_alpha == TaskAlpha::PaperLiteral;
-        let sig_len = if lit { n } else { m };
-        let st = State {
-            initialized: false,
-            synced: false,
-            inertia_factored: false,
-            inertia_diagonal: false,
-            has_model: false,
-            coeff_dt: f64::NAN,
-            a_dob: vec![0.0; n],
-            a_rfob: 0.0,
-            a_sigma_free: vec![0.0; sig_len],
-            a_sigma_sat: vec![0.0; sig_len],
-            jac: DMatrix::zeros(m, n),
-            a_n,
-            a_chol,
-            y: DMatrix::zeros(n, m),
-            mm: DMatrix::zeros(m, m),
-            jj: DMatrix::zeros(m, m),
-            qd_prev: vec![0.0; n],
-            torque_prev: vec![0.0; n],
-            torque_prev2: vec![0.0; n],
-            torque_ref: vec![0.0; n],
-            a_vel: 0.0,
-            qdd_meas: vec![0.0; n],
-            t_ext_hat: vec![0.0; n],
-            model_buf: vec![0.0; n],
-            tmp_n: vec![0.0; n],
-            tmp_n2: vec![0.0; n],
-            tmp_m: vec![0.0; m],
-            posture: params.null_space.posture.clone().unwrap_or(vec![0.0; n]),
-            sigma_prev: vec![0.0; sig_len],
-            alpha_prev: vec![1.0; sig_len],
-            u_prev: vec![0.0; sig_len],
-            known_prev: vec![0.0; m],
-            sigma_dis_hat: vec![0.0; sig_len],
-            t_dis_hat: vec![0.0; n],
-            offset: vec![0.0; m],
-            delta_dot: vec![0.0; m],
-        };
+        // A configuration-dependent inertia is checked at every tick instead (q = 0 may not
+        // even be a valid configuration, e.g. of a closed chain).
         Ok(Self {
             params,
             kin,
             inertia,
             model,
             dims,
-            st,
+            a_n0: valid.then_some(a_n),
         })
     }
 
@@ -292,9 +297,82 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         &self.kin
     }
 
-    /// The kinematics provider, mutably (e.g. to change a tool offset between ticks).
+    /// The kinematics provider, mutably (e.g. to change a tool offset between ticks; a tick
+    /// itself never changes it).
     pub fn kinematics_mut(&mut self) -> &mut K {
         &mut self.kin
+    }
+
+    fn sigma_len(&self) -> usize {
+        if self.params.task_alpha == TaskAlpha::PaperLiteral {
+            self.dims.dof
+        } else {
+            self.dims.task
+        }
+    }
+
+    /// Allocates a state: every buffer a tick writes, the observers at rest, and the
+    /// providers' scratch (`new_scratch` of each). Call once per robot the controller runs;
+    /// the first [`step`](Umc::step) on it starts the observers.
+    #[must_use]
+    pub fn new_state(&self) -> UmcState<K, I, M> {
+        let KinematicsDims {
+            dof: n, task: m, ..
+        } = self.dims;
+        let sig_len = self.sigma_len();
+        let mut inertia = InertiaFactor::new(n);
+        if let Some(a_n) = &self.a_n0 {
+            inertia.matrix_mut().copy_from(a_n);
+        } else {
+            inertia.clear();
+        }
+        UmcState {
+            kin_scratch: self.kin.new_scratch(),
+            inertia_scratch: self.inertia.new_scratch(),
+            model_scratch: self.model.new_scratch(),
+            n,
+            m,
+            initialized: false,
+            synced: false,
+            has_model: false,
+            coeff_dt: f64::NAN,
+            a_dob: vec![0.0; n],
+            a_rfob: 0.0,
+            a_sigma_free: vec![0.0; sig_len],
+            a_sigma_sat: vec![0.0; sig_len],
+            a_sigma: vec![0.0; sig_len],
+            alpha_sigma: vec![1.0; sig_len],
+            jac: DMatrix::zeros(m, n),
+            inertia,
+            y: DMatrix::zeros(n, m),
+            mm: DMatrix::zeros(m, m),
+            jj: DMatrix::zeros(m, m),
+            qd_prev: vec![0.0; n],
+            torque_prev: vec![0.0; n],
+            torque_prev2: vec![0.0; n],
+            torque_ref: vec![0.0; n],
+            a_vel: 0.0,
+            qdd_meas: vec![0.0; n],
+            t_ext_hat: vec![0.0; n],
+            model_buf: vec![0.0; n],
+            tmp_n: vec![0.0; n],
+            tmp_n2: vec![0.0; n],
+            tmp_m: vec![0.0; m],
+            posture: self
+                .params
+                .null_space
+                .posture
+                .clone()
+                .unwrap_or(vec![0.0; n]),
+            sigma_prev: vec![0.0; sig_len],
+            u_prev: vec![0.0; sig_len],
+            known: vec![0.0; m],
+            known_prev: vec![0.0; m],
+            sigma_dis_hat: vec![0.0; sig_len],
+            t_dis_hat: vec![0.0; n],
+            offset: vec![0.0; m],
+            delta_dot: vec![0.0; m],
+        }
     }
 
     /// Allocates an output buffer of the right sizes. Call once, reuse every tick.
@@ -318,7 +396,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             mode: vec![AxisMode::Position; m],
             force: vec![0.0; m],
             t_dis_hat: vec![0.0; n],
-            sigma_dis_hat: vec![0.0; self.st.sigma_dis_hat.len()],
+            sigma_dis_hat: vec![0.0; self.sigma_len()],
             xdd_des: vec![0.0; m],
             qdd_des: vec![0.0; n],
             torque_saturated: false,
@@ -326,47 +404,48 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         }
     }
 
-    /// Forgets all observer state; the next tick starts as the first one did. The last torque
-    /// is kept, so the torque-rate limit stays continuous across a reset.
-    pub fn reset(&mut self) {
-        let st = &mut self.st;
-        st.initialized = false;
-        st.synced = false;
-        for v in [
-            &mut st.t_dis_hat,
-            &mut st.t_ext_hat,
-            &mut st.sigma_dis_hat,
-            &mut st.u_prev,
-            &mut st.known_prev,
-        ] {
-            v.fill(0.0);
-        }
+    fn state_fits(&self, st: &UmcState<K, I, M>) -> bool {
+        st.n == self.dims.dof
+            && st.m == self.dims.task
+            && st.sigma_dis_hat.len() == self.sigma_len()
+            && st.a_dob.len() == self.dims.dof
     }
 
-    /// One control period. Writes the torque and the diagnostics into `out`.
+    /// One control period: reads `input`, advances `state`, writes the torque and the
+    /// diagnostics into `out`. `self` is not modified.
     ///
     /// On error the observers are not advanced and `out.torque` holds the safe torque of
     /// [`Umc::safe_torque`]; the next good tick re-synchronises the observers' finite
-    /// differences.
-    pub fn step(&mut self, input: &TickInput<'_>, out: &mut TickOutput) -> Result<(), TickError> {
+    /// differences. A state made by another controller is rejected
+    /// ([`TickError::StateBuffers`], zero torque).
+    pub fn step(
+        &self,
+        state: &mut UmcState<K, I, M>,
+        input: &TickInput<'_>,
+        out: &mut TickOutput,
+    ) -> Result<(), TickError> {
+        if !self.state_fits(state) {
+            out.torque.fill(0.0);
+            return Err(TickError::StateBuffers);
+        }
         if let Err(e) = self.check(input, out) {
-            self.st.synced = false;
-            self.safe_torque(input.q, input.qd, out);
+            state.synced = false;
+            self.safe_torque(state, input.q, input.qd, out);
             return Err(e);
         }
-        match self.tick(input, out) {
+        match self.tick(state, input, out) {
             Ok(()) => {
                 if out.torque.iter().all(|t| t.is_finite()) {
                     Ok(())
                 } else {
-                    self.reset();
-                    self.safe_torque(input.q, input.qd, out);
+                    state.reset();
+                    self.safe_torque(state, input.q, input.qd, out);
                     Err(TickError::Numerical)
                 }
             }
             Err(e) => {
-                self.st.synced = false;
-                self.safe_torque(input.q, input.qd, out);
+                state.synced = false;
+                self.safe_torque(state, input.q, input.qd, out);
                 Err(e)
             }
         }
@@ -405,7 +484,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             && out.sigma_q.len() == n
             && out.t_dis_hat.len() == n
             && out.qdd_des.len() == n
-            && out.sigma_dis_hat.len() == self.st.sigma_dis_hat.len();
+            && out.sigma_dis_hat.len() == self.sigma_len();
         if !out_ok {
             return Err(TickError::OutputBuffers);
         }
@@ -467,36 +546,42 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         Ok(())
     }
 
-    /// Tells the controller which torque was applied last tick (when something after the
-    /// controller replaced its output), so that the DOB and the torque-rate limit use it.
-    /// Ignored if `torque` has the wrong length or a non-finite entry.
-    pub fn set_previous_torque(&mut self, torque: &[f64]) {
-        if torque.len() == self.dims.dof && torque.iter().all(|t| t.is_finite()) {
-            self.st.torque_prev.copy_from_slice(torque);
-        }
-    }
-
     /// Writes the safe torque into `out.torque`: gravity compensation from the
     /// [`TorqueModel`] at `(q, 0)` when there is a model and `q` is valid, otherwise the last
     /// disturbance estimate `T̂_dis` held; minus the damping `A_n (b q̇)`
     /// (`b` = [`UmcParams::safe_damping`], non-finite velocities read as zero); clamped to the
     /// torque limit and rate-limited over the nominal period. Always finite. Allocation-free.
-    /// The observers are not advanced; the next regular tick re-synchronises them.
-    pub fn safe_torque(&mut self, q: &[f64], qd: &[f64], out: &mut TickOutput) {
+    /// The observers are not advanced; the next regular tick re-synchronises them. With a
+    /// state of another controller, writes zero.
+    pub fn safe_torque(
+        &self,
+        state: &mut UmcState<K, I, M>,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut TickOutput,
+    ) {
         let n = self.dims.dof;
         if out.torque.len() != n {
             return;
         }
-        let st = &mut self.st;
+        if !self.state_fits(state) {
+            out.torque.fill(0.0);
+            return;
+        }
+        let st = state;
         st.synced = false;
         st.tmp_n2.fill(0.0);
         let q_ok = q.len() == n && q.iter().all(|x| x.is_finite());
-        let modelled = q_ok && self.model.model_torque(q, &st.tmp_n2, &mut st.model_buf);
+        let modelled = q_ok
+            && self
+                .model
+                .model_torque(&mut st.model_scratch, q, &st.tmp_n2, &mut st.model_buf);
+        let a_n = st.inertia.matrix();
         for i in 0..n {
             let mut t = 0.0;
             for j in 0..n {
                 let v = qd.get(j).copied().filter(|v| v.is_finite()).unwrap_or(0.0);
-                t -= st.a_n[(i, j)] * self.params.safe_damping * v;
+                t -= a_n[(i, j)] * self.params.safe_damping * v;
             }
             let hold = if modelled {
                 st.model_buf[i]
@@ -507,14 +592,18 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 t += hold;
             }
             let t = if t.is_finite() { t } else { 0.0 };
-            let (lo, hi) = torque_bounds(&self.params, i, st.torque_prev[i], self.params.dt);
+            let (lo, hi) = stages::torque_bounds(
+                self.params.torque_limit[i],
+                self.params.torque_rate_limit[i],
+                st.torque_prev[i],
+                self.params.dt,
+            );
             out.torque[i] = t.clamp(lo, hi);
             st.torque_prev[i] = out.torque[i];
         }
     }
 
-    fn update_coefficients(&mut self, dt: f64) {
-        let st = &mut self.st;
+    fn update_coefficients(&self, st: &mut UmcState<K, I, M>, dt: f64) {
         if st.coeff_dt == dt {
             return;
         }
@@ -548,266 +637,290 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         }
     }
 
-    fn tick(&mut self, input: &TickInput<'_>, out: &mut TickOutput) -> Result<(), TickError> {
+    /// The tick, stage by stage ([`crate::stages`]); equation numbers are the paper's.
+    fn tick(
+        &self,
+        st: &mut UmcState<K, I, M>,
+        input: &TickInput<'_>,
+        out: &mut TickOutput,
+    ) -> Result<(), TickError> {
         let KinematicsDims {
             dof: n, task: m, ..
         } = self.dims;
+        let p = &self.params;
         let dt = input.dt;
-        self.update_coefficients(dt);
-        let lit = self.params.task_alpha == TaskAlpha::PaperLiteral;
+        self.update_coefficients(st, dt);
+        let lambda2 = p.singularity_damping * p.singularity_damping;
 
-        // Kinematics: x(q), J(q), ẋ = J q̇, e = x ⊖ x_ref (26), ė = ẋ − ẋ_ref.
+        // Kinematics: x(q), J(q), e = x ⊖ x_ref (26), ẋ = J q̇.
         self.kin
-            .forward(input.q, &mut out.x, &mut self.st.jac)
+            .forward(&mut st.kin_scratch, input.q, &mut out.x, &mut st.jac)
             .map_err(TickError::Kinematics)?;
         self.kin.task_error(&out.x, input.x_ref, &mut out.e);
-        let st = &mut self.st;
-        mat_vec(&st.jac, input.qd, &mut out.xd);
+        stages::task_velocity(&st.jac, input.qd, &mut out.xd);
 
-        // Nominal inertia A_n(q), factored.
-        if !(self.inertia.is_constant() && st.inertia_factored) {
-            self.inertia.inertia(input.q, &mut st.a_n);
-            st.a_chol.copy_from(&st.a_n);
-            if !cholesky_in_place(&mut st.a_chol) {
-                st.inertia_factored = false;
+        // Nominal inertia A_n(q), factored (once if it is constant).
+        if !(self.inertia.is_constant() && st.inertia.is_factored()) {
+            self.inertia
+                .inertia(&mut st.inertia_scratch, input.q, st.inertia.matrix_mut());
+            if !st.inertia.factor() {
                 return Err(TickError::Inertia);
             }
-            st.inertia_diagonal = is_diagonal(&st.a_n);
-            st.inertia_factored = true;
         }
 
-        let p = &self.params;
-        let update = st.initialized && st.synced;
+        // Advance the observers only over a period measured between two good ticks.
+        let advance = st.initialized && st.synced;
         if !st.initialized {
-            st.has_model = self
-                .model
-                .model_torque(input.q, input.qd, &mut st.model_buf);
-            if st.has_model {
-                st.t_dis_hat.copy_from_slice(&st.model_buf);
-            }
-            if p.null_space.posture.is_none() {
-                st.posture.copy_from_slice(input.q);
-            }
-            for i in 0..m {
-                st.offset[i] = if p.soft_start_speed[i].is_finite() {
-                    out.e[i]
-                } else {
-                    0.0
-                };
-                st.delta_dot[i] = 0.0;
-            }
+            self.start(st, input, out);
         }
-        if update {
-            // Measured acceleration over the last period, then the DOB (3) as the first-order
-            // low-pass it is equivalent to: T̂_dis ← a T̂_dis + (1 − a)(T_prev − A_n q̈).
-            for i in 0..n {
-                st.qdd_meas[i] = (input.qd[i] - st.qd_prev[i]) / dt;
-            }
-            mat_vec(&st.a_n, &st.qdd_meas, &mut st.tmp_n);
-            // The torque that produced that acceleration, as the velocity source sees it.
-            match p.velocity_source {
-                VelocitySource::Exact => st.torque_ref.copy_from_slice(&st.torque_prev),
-                VelocitySource::FilteredDifference { .. } => {
-                    let a = st.a_vel;
-                    for i in 0..n {
-                        let mean = 0.5 * (st.torque_prev[i] + st.torque_prev2[i]);
-                        st.torque_ref[i] = a * st.torque_ref[i] + (1.0 - a) * mean;
-                    }
-                }
-            }
-            for i in 0..n {
-                let d = st.torque_ref[i] - st.tmp_n[i];
-                let a = st.a_dob[i];
-                st.t_dis_hat[i] = a * st.t_dis_hat[i] + (1.0 - a) * d;
-            }
+        if advance {
+            // DOB (3) and the reaction force observer, on the acceleration measured over the
+            // last period and the torque that produced it.
+            stages::measured_acceleration(input.qd, &st.qd_prev, dt, &mut st.qdd_meas);
+            st.inertia.mul(&st.qdd_meas, &mut st.tmp_n);
+            let velocity_pole = match p.velocity_source {
+                VelocitySource::Exact => None,
+                VelocitySource::FilteredDifference { .. } => Some(st.a_vel),
+            };
+            stages::torque_reference(
+                velocity_pole,
+                &st.torque_prev,
+                &st.torque_prev2,
+                &mut st.torque_ref,
+            );
+            stages::dob(&st.a_dob, &st.torque_ref, &st.tmp_n, &mut st.t_dis_hat);
             if let ForceSource::ReactionObserver { .. } = p.force_source {
-                if st.has_model {
-                    self.model
-                        .model_torque(input.q, input.qd, &mut st.model_buf);
-                }
-                let a = st.a_rfob;
-                for i in 0..n {
-                    let model = if st.has_model { st.model_buf[i] } else { 0.0 };
-                    let d = st.torque_ref[i] - st.tmp_n[i] - model;
-                    st.t_ext_hat[i] = a * st.t_ext_hat[i] + (1.0 - a) * d;
-                }
+                let model = st.has_model
+                    && self.model.model_torque(
+                        &mut st.model_scratch,
+                        input.q,
+                        input.qd,
+                        &mut st.model_buf,
+                    );
+                stages::reaction_observer(
+                    st.a_rfob,
+                    &st.torque_ref,
+                    &st.tmp_n,
+                    model.then_some(&st.model_buf[..]),
+                    &mut st.t_ext_hat,
+                );
             }
+        } else {
+            // (Re)start the filtered torque from the torque held so far.
+            st.torque_ref.copy_from_slice(&st.torque_prev);
         }
 
         // Contact force in task space: measured, or F̂ = (J Jᵀ + λ²I)⁻¹ J T̂_e.
         match input.force {
             Some(f) => out.force.copy_from_slice(f),
-            None => {
-                let lambda2 = p.singularity_damping * p.singularity_damping;
-                gram(&st.jac, None, lambda2, &mut st.jj);
-                if !cholesky_in_place(&mut st.jj) {
-                    return Err(TickError::Kinematics(
-                        crate::plugin::KinematicsFault::Singular,
-                    ));
-                }
-                mat_vec(&st.jac, &st.t_ext_hat, &mut out.force);
-                cholesky_solve_in_place(&st.jj, &mut out.force);
-            }
+            None => stages::task_force(&st.jac, &st.t_ext_hat, lambda2, &mut st.jj, &mut out.force)
+                .map_err(TickError::Kinematics)?,
         }
 
-        // Attraction force (27)-(28) and loop gain (15).
-        for i in 0..m {
-            // Soft start: the internal reference is x_ref + δ (δ̇ is its velocity offset).
-            let delta = st.offset[i];
-            let delta_dot = st.delta_dot[i];
-            let ed = out.xd[i] - input.xd_ref[i] - delta_dot;
-            let s = ed + p.c[i] * (out.e[i] - delta);
-            let lower = -p.rho[i] * input.f_pos[i];
-            let upper = -p.rho[i] * input.f_neg[i];
-            let (eta, mode) = if s <= lower {
-                (lower, AxisMode::ForcePositive)
-            } else if s >= upper {
-                (upper, AxisMode::ForceNegative)
-            } else {
-                (s, AxisMode::Position)
-            };
-            out.s[i] = s;
-            out.eta[i] = eta;
-            out.mode[i] = mode;
-            out.alpha[i] = if mode.is_force() {
-                p.rho[i] * p.d_en[i]
-            } else {
-                1.0
-            };
-            out.sigma_x[i] = eta + p.rho[i] * out.force[i];
-        }
-        // σ^q = Jᵀ σ^x (29).
-        mat_tr_vec(&st.jac, &out.sigma_x, &mut out.sigma_q);
+        // Attraction force (27)-(28), loop gain (15); σ^q = Jᵀ σ^x (29).
+        stages::attraction_force(
+            p,
+            input.xd_ref,
+            input.f_pos,
+            input.f_neg,
+            &st.offset,
+            &st.delta_dot,
+            out,
+        );
+        stages::transpose_map(&st.jac, &out.sigma_x, &mut out.sigma_q);
 
-        if lit {
-            let any_sat = out.mode.iter().any(|m| m.is_force());
-            let alpha = if any_sat { literal_alpha_sat(p) } else { 1.0 };
-            for i in 0..n {
-                if update {
-                    let a = if any_sat {
-                        st.a_sigma_sat[i]
-                    } else {
-                        st.a_sigma_free[i]
-                    };
-                    let d = st.u_prev[i] - (out.sigma_q[i] - st.sigma_prev[i]) / (alpha * dt);
-                    st.sigma_dis_hat[i] = a * st.sigma_dis_hat[i] + (1.0 - a) * d;
-                }
-                // (22): q̈_des = σ̂_dis − α⁻¹ Ψ(σ^q), with K per joint.
-                out.qdd_des[i] = st.sigma_dis_hat[i] - psi(p.law, p.k[i], out.sigma_q[i]) / alpha;
-                st.sigma_prev[i] = out.sigma_q[i];
-                st.alpha_prev[i] = alpha;
-            }
-            out.xdd_des.fill(0.0);
-            out.speed_limited = false;
-        } else {
-            out.speed_limited = false;
-            for i in 0..m {
-                let alpha = out.alpha[i];
-                // Known part of σ̇_dis (16) on position axes: ẍ_ref − c ė.
-                let known = if out.mode[i].is_force() {
-                    0.0
+        // σ-observer (21) and law (22), then the joint acceleration q̈_des.
+        match p.task_alpha {
+            TaskAlpha::PaperLiteral => self.sigma_per_joint(st, advance, dt, out),
+            TaskAlpha::Consistent => {
+                self.sigma_per_task_axis(st, input, advance, dt, out);
+                // q̈_des = J# ẍ_des + N q̈_0, J# = A⁻¹Jᵀ(J A⁻¹ Jᵀ + λ²I)⁻¹.
+                stages::consistent_inverse(
+                    &st.jac,
+                    &st.inertia,
+                    lambda2,
+                    &mut st.y,
+                    &mut st.mm,
+                    &mut st.tmp_n,
+                )
+                .map_err(TickError::Kinematics)?;
+                let posture = if n > m {
+                    let ns = &p.null_space;
+                    for i in 0..n {
+                        st.tmp_n[i] =
+                            -ns.stiffness * (input.q[i] - st.posture[i]) - ns.damping * input.qd[i];
+                    }
+                    Some(&st.tmp_n[..])
                 } else {
-                    input.xdd_ref[i] - p.c[i] * (out.xd[i] - input.xd_ref[i] - st.delta_dot[i])
+                    None
                 };
-                if update {
-                    let a = if out.mode[i].is_force() {
-                        st.a_sigma_sat[i]
-                    } else {
-                        st.a_sigma_free[i]
-                    };
-                    // σ̇ = α (u − σ̇_dis) ⇒ measured σ̇_dis = u − σ̇/α; the observer (21)
-                    // estimates what is left after the known part.
-                    let d = st.u_prev[i]
-                        - st.known_prev[i]
-                        - (out.sigma_x[i] - st.sigma_prev[i]) / (alpha * dt);
-                    st.sigma_dis_hat[i] = a * st.sigma_dis_hat[i] + (1.0 - a) * d;
-                }
-                let mut xdd =
-                    known + st.sigma_dis_hat[i] - psi(p.law, p.k[i], out.sigma_x[i]) / alpha;
-                // Anti-windup: on a saturated axis, limit the speed in the pushing direction.
-                let vmax = p.anti_windup.saturated_speed_limit[i];
-                let gv = p.anti_windup.governor_bandwidth;
-                match out.mode[i] {
-                    AxisMode::ForcePositive if vmax.is_finite() => {
-                        let cap = gv * (vmax - out.xd[i]);
-                        if xdd > cap {
-                            xdd = cap;
-                            out.speed_limited = true;
-                        }
-                    }
-                    AxisMode::ForceNegative if vmax.is_finite() => {
-                        let floor = -gv * (vmax + out.xd[i]);
-                        if xdd < floor {
-                            xdd = floor;
-                            out.speed_limited = true;
-                        }
-                    }
-                    _ => {}
-                }
-                out.xdd_des[i] = xdd;
-                st.known_prev[i] = known;
-                st.sigma_prev[i] = out.sigma_x[i];
-                st.alpha_prev[i] = alpha;
-            }
-            // q̈_des = Y M⁻¹ ẍ_des + N q̈_0, Y = A⁻¹Jᵀ, M = J A⁻¹ Jᵀ + λ²I.
-            for r in 0..m {
-                for c in 0..n {
-                    st.tmp_n[c] = st.jac[(r, c)];
-                }
-                solve_inertia(st.inertia_diagonal, &st.a_n, &st.a_chol, &mut st.tmp_n);
-                st.y.column_mut(r).copy_from_slice(&st.tmp_n);
-            }
-            let lambda2 = p.singularity_damping * p.singularity_damping;
-            gram(&st.jac, Some(&st.y), lambda2, &mut st.mm);
-            if !cholesky_in_place(&mut st.mm) {
-                return Err(TickError::Kinematics(
-                    crate::plugin::KinematicsFault::Singular,
-                ));
-            }
-            st.tmp_m.copy_from_slice(&out.xdd_des);
-            cholesky_solve_in_place(&st.mm, &mut st.tmp_m);
-            mat_vec(&st.y, &st.tmp_m, &mut out.qdd_des);
-            if n > m {
-                // Posture task q̈_0 projected: N q̈_0 = q̈_0 − Y M⁻¹ J q̈_0.
-                let ns = &p.null_space;
-                for i in 0..n {
-                    st.tmp_n[i] =
-                        -ns.stiffness * (input.q[i] - st.posture[i]) - ns.damping * input.qd[i];
-                }
-                mat_vec(&st.jac, &st.tmp_n, &mut st.tmp_m);
-                cholesky_solve_in_place(&st.mm, &mut st.tmp_m);
-                mat_vec(&st.y, &st.tmp_m, &mut st.tmp_n2);
-                for i in 0..n {
-                    out.qdd_des[i] += st.tmp_n[i] - st.tmp_n2[i];
-                }
+                stages::resolve(
+                    &st.jac,
+                    &st.y,
+                    &st.mm,
+                    &out.xdd_des,
+                    posture,
+                    &mut st.tmp_m,
+                    &mut st.tmp_n2,
+                    &mut out.qdd_des,
+                );
             }
         }
 
         // Input force (4): T = A_n q̈_des + T̂_dis, then the torque and torque-rate limits.
-        mat_vec(&st.a_n, &out.qdd_des, &mut out.torque);
-        out.torque_saturated = false;
-        for i in 0..n {
-            let t = out.torque[i] + st.t_dis_hat[i];
-            let (lo, hi) = torque_bounds(p, i, st.torque_prev[i], dt);
-            out.torque[i] = if t > hi {
-                out.torque_saturated = true;
-                hi
-            } else if t < lo {
-                out.torque_saturated = true;
-                lo
+        out.torque_saturated = stages::input_force(
+            &st.inertia,
+            &out.qdd_des,
+            &st.t_dis_hat,
+            &p.torque_limit,
+            &p.torque_rate_limit,
+            &st.torque_prev,
+            dt,
+            &mut out.torque,
+        );
+
+        self.remember(st, input, out);
+        Ok(())
+    }
+
+    /// First tick (and after a reset): seed the DOB from the model, take the posture, start
+    /// the soft start from the current error.
+    fn start(&self, st: &mut UmcState<K, I, M>, input: &TickInput<'_>, out: &TickOutput) {
+        let p = &self.params;
+        st.has_model =
+            self.model
+                .model_torque(&mut st.model_scratch, input.q, input.qd, &mut st.model_buf);
+        if st.has_model {
+            st.t_dis_hat.copy_from_slice(&st.model_buf);
+        }
+        if p.null_space.posture.is_none() {
+            st.posture.copy_from_slice(input.q);
+        }
+        for i in 0..self.dims.task {
+            st.offset[i] = if p.soft_start_speed[i].is_finite() {
+                out.e[i]
             } else {
-                t
+                0.0
+            };
+            st.delta_dot[i] = 0.0;
+        }
+    }
+
+    /// [`TaskAlpha::PaperLiteral`]: (21)-(22) on σ^q with α^q = ᾱ I, per joint.
+    fn sigma_per_joint(
+        &self,
+        st: &mut UmcState<K, I, M>,
+        advance: bool,
+        dt: f64,
+        out: &mut TickOutput,
+    ) {
+        let p = &self.params;
+        let any_sat = out.mode.iter().any(|m| m.is_force());
+        let alpha = if any_sat { literal_alpha_sat(p) } else { 1.0 };
+        st.alpha_sigma.fill(alpha);
+        let poles = if any_sat {
+            &st.a_sigma_sat
+        } else {
+            &st.a_sigma_free
+        };
+        if advance {
+            stages::sigma_observer(
+                poles,
+                &st.alpha_sigma,
+                &st.u_prev,
+                None,
+                &out.sigma_q,
+                &st.sigma_prev,
+                dt,
+                &mut st.sigma_dis_hat,
+            );
+        }
+        stages::control_law(
+            p.law,
+            &p.k,
+            &out.sigma_q,
+            &st.alpha_sigma,
+            None,
+            &st.sigma_dis_hat,
+            &mut out.qdd_des,
+        );
+        st.sigma_prev.copy_from_slice(&out.sigma_q);
+        out.xdd_des.fill(0.0);
+        out.speed_limited = false;
+    }
+
+    /// [`TaskAlpha::Consistent`]: (16) fed forward, (21)-(22) per task axis with α^x, the
+    /// anti-windup speed limit; writes `out.xdd_des`.
+    fn sigma_per_task_axis(
+        &self,
+        st: &mut UmcState<K, I, M>,
+        input: &TickInput<'_>,
+        advance: bool,
+        dt: f64,
+        out: &mut TickOutput,
+    ) {
+        let p = &self.params;
+        stages::known_part(
+            &p.c,
+            &out.mode,
+            &out.xd,
+            input.xd_ref,
+            input.xdd_ref,
+            &st.delta_dot,
+            &mut st.known,
+        );
+        for (i, a) in st.a_sigma.iter_mut().enumerate() {
+            *a = if out.mode[i].is_force() {
+                st.a_sigma_sat[i]
+            } else {
+                st.a_sigma_free[i]
             };
         }
+        if advance {
+            stages::sigma_observer(
+                &st.a_sigma,
+                &out.alpha,
+                &st.u_prev,
+                Some(&st.known_prev),
+                &out.sigma_x,
+                &st.sigma_prev,
+                dt,
+                &mut st.sigma_dis_hat,
+            );
+        }
+        stages::control_law(
+            p.law,
+            &p.k,
+            &out.sigma_x,
+            &out.alpha,
+            Some(&st.known),
+            &st.sigma_dis_hat,
+            &mut out.xdd_des,
+        );
+        out.speed_limited = stages::saturated_speed_limit(
+            &p.anti_windup.saturated_speed_limit,
+            p.anti_windup.governor_bandwidth,
+            &out.mode,
+            &out.xd,
+            &mut out.xdd_des,
+        );
+        st.known_prev.copy_from_slice(&st.known);
+        st.sigma_prev.copy_from_slice(&out.sigma_x);
+    }
 
-        // Acceleration fed to the σ-observer next tick (anti-windup: the one the saturated
-        // torque produces, q̈ = A_n⁻¹(T_sat − T̂_dis)).
+    /// End of a good tick: the acceleration the σ-observer is fed next tick (anti-windup: the
+    /// one the saturated torque produces, q̈ = A_n⁻¹(T_sat − T̂_dis)), the torques and velocity
+    /// the DOB differentiates, the soft-start offset, the diagnostics.
+    fn remember(&self, st: &mut UmcState<K, I, M>, input: &TickInput<'_>, out: &mut TickOutput) {
+        let p = &self.params;
+        let n = self.dims.dof;
+        let lit = p.task_alpha == TaskAlpha::PaperLiteral;
         let applied = p.anti_windup.observe_applied_acceleration && out.torque_saturated;
         if applied {
             for i in 0..n {
                 st.tmp_n[i] = out.torque[i] - st.t_dis_hat[i];
             }
-            solve_inertia(st.inertia_diagonal, &st.a_n, &st.a_chol, &mut st.tmp_n);
+            st.inertia.solve(&mut st.tmp_n);
         } else {
             st.tmp_n.copy_from_slice(&out.qdd_des);
         }
@@ -819,17 +932,13 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             st.u_prev.copy_from_slice(&out.xdd_des);
         }
 
-        if !update {
-            // (Re)start the filtered torque from the torque held so far.
-            st.torque_ref.copy_from_slice(&st.torque_prev);
-            st.torque_prev2.copy_from_slice(&st.torque_prev);
-        }
         st.torque_prev2.copy_from_slice(&st.torque_prev);
         st.torque_prev.copy_from_slice(&out.torque);
         st.qd_prev.copy_from_slice(input.qd);
         // Soft start: δ̈ = −2ωδ̇ − ω²δ, |δ̇| ≤ v (semi-implicit Euler; ωΔt < 1 is validated).
         let w = p.soft_start_bandwidth;
-        for i in 0..m {
+        let dt = input.dt;
+        for i in 0..self.dims.task {
             if st.offset[i] == 0.0 && st.delta_dot[i] == 0.0 {
                 continue;
             }
@@ -846,37 +955,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         st.synced = true;
         out.t_dis_hat.copy_from_slice(&st.t_dis_hat);
         out.sigma_dis_hat.copy_from_slice(&st.sigma_dis_hat);
-        Ok(())
     }
-}
-
-/// Solves `A_n y = b` in place: a division when `A_n` is diagonal, else with its Cholesky factor.
-fn solve_inertia(diagonal: bool, a_n: &DMatrix<f64>, chol: &DMatrix<f64>, b: &mut [f64]) {
-    if diagonal {
-        for (i, x) in b.iter_mut().enumerate() {
-            *x /= a_n[(i, i)];
-        }
-    } else {
-        cholesky_solve_in_place(chol, b);
-    }
-}
-
-/// The interval the torque of joint `i` must stay in: `±T_max`, and within `r Δt` of the
-/// previous torque.
-pub(crate) fn torque_bounds(p: &UmcParams, i: usize, prev: f64, dt: f64) -> (f64, f64) {
-    let lim = p.torque_limit[i];
-    let step = p.torque_rate_limit[i] * dt;
-    let (mut lo, mut hi) = (-lim, lim);
-    if step.is_finite() && prev.is_finite() {
-        lo = lo.max(prev - step);
-        hi = hi.min(prev + step);
-        if lo > hi {
-            // Only when the previous torque lies outside ±T_max: move towards the interval.
-            let t = if prev > lim { hi } else { lo };
-            return (t, t);
-        }
-    }
-    (lo, hi)
 }
 
 /// `ᾱ` of [`TaskAlpha::PaperLiteral`] while some axis is saturated: the largest `ρ_i D_en,i`.
@@ -886,23 +965,4 @@ fn literal_alpha_sat(p: &UmcParams) -> f64 {
         .zip(&p.d_en)
         .map(|(r, d)| r * d)
         .fold(f64::MIN_POSITIVE, f64::max)
-}
-
-/// The convergence law Ψ of (24)-(25) for one axis.
-fn psi(law: ConvergenceLaw, k: f64, sigma: f64) -> f64 {
-    match law {
-        ConvergenceLaw::Exponential => k * sigma,
-        ConvergenceLaw::FiniteTime { beta } => k * libm::pow(sigma.abs(), beta) * sign(sigma),
-        ConvergenceLaw::SlidingMode => k * sign(sigma),
-    }
-}
-
-fn sign(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
 }

@@ -185,6 +185,10 @@ pub enum TickError {
     /// The output buffers do not have this controller's sizes (use [`crate::Umc::new_output`]).
     #[error("output buffers have the wrong sizes for this controller")]
     OutputBuffers,
+    /// The state was not made by this controller (use [`crate::Umc::new_state`]); the output
+    /// torque is then zero.
+    #[error("controller state has the wrong sizes for this controller")]
+    StateBuffers,
     /// The kinematics could not be evaluated.
     #[error("kinematics: {0}")]
     Kinematics(KinematicsFault),

@@ -78,7 +78,7 @@
 //!
 //! ## Soft start
 //!
-//! On the first tick (and after [`Umc::reset`]) the internal reference is
+//! On the first tick (and after [`UmcState::reset`]) the internal reference is
 //! $x^{ref} + \delta$ with $\delta = e(0)$, and $\delta$ returns to zero as a critically damped
 //! second-order system from rest, no faster than `soft_start_speed`
 //! ([`UmcParams::soft_start_speed`]): a robot that starts away from its reference approaches
@@ -94,16 +94,23 @@
 //!
 //! ## Real time
 //!
-//! [`Umc::new`] allocates every buffer; [`Umc::step`] allocates nothing, takes no lock, makes
-//! no system call and never panics on any input (tests prove the allocation and the NaN
-//! properties). Bad input returns a [`TickError`] and writes a safe torque.
+//! The controller is split as Pinocchio splits `Model` and `Data`: a [`Umc`] (parameters,
+//! dimensions, the plug-in providers) is immutable during a tick, and everything a tick writes
+//! is in a [`UmcState`] from [`Umc::new_state`] (with the providers' scratch, see
+//! [`Kinematics::Scratch`]) and a [`TickOutput`] from [`Umc::new_output`]. Those two calls
+//! allocate every buffer; [`Umc::step`]`(&self, &mut UmcState, &TickInput, &mut TickOutput)`
+//! allocates nothing, takes no lock, makes no system call and never panics on any input (tests
+//! prove the allocation and the NaN properties). Bad input returns a [`TickError`] and writes
+//! a safe torque. The tick is a list of stage functions, one per equation group
+//! ([`stages`]), each public and unit-tested on its own.
 //!
 //! ```
 //! use ucm_core::{ConstantInertia, JointSpace, TickInput, Umc, UmcParams};
 //!
 //! // A 1-DOF configuration-space UMC on a unit mass, 1 mm from its reference.
-//! let mut umc = Umc::new(JointSpace { dof: 1 }, ConstantInertia::diagonal(&[1.0]),
+//! let umc = Umc::new(JointSpace { dof: 1 }, ConstantInertia::diagonal(&[1.0]),
 //!     UmcParams::new(1, 1)).unwrap();
+//! let mut state = umc.new_state();
 //! let mut out = umc.new_output();
 //! let (mut q, mut qd, dt) = (0.0_f64, 0.0_f64, 200e-6);
 //! for _ in 0..5000 {
@@ -114,7 +121,7 @@
 //!         force: Some(&[0.0]),
 //!         dt,
 //!     };
-//!     umc.step(&input, &mut out).unwrap();
+//!     umc.step(&mut state, &input, &mut out).unwrap();
 //!     qd += dt * out.torque[0];
 //!     q += dt * qd;
 //! }
@@ -126,13 +133,14 @@ extern crate alloc;
 
 mod controller;
 mod error;
-pub mod linalg;
+pub(crate) mod linalg;
 mod params;
 mod plugin;
 pub mod safety;
+pub mod stages;
 mod velocity;
 
-pub use controller::{AxisMode, TickInput, TickOutput, Umc};
+pub use controller::{AxisMode, TickInput, TickOutput, Umc, UmcState};
 pub use error::{InputField, ParamError, TickError};
 pub use params::{
     AntiWindup, ConvergenceLaw, Discretization, ForceSource, NullSpace, TaskAlpha, UmcParams,
@@ -142,7 +150,7 @@ pub use plugin::{
     ConstantInertia, JointSpace, Kinematics, KinematicsDims, KinematicsFault, NominalInertia,
     TorqueModel,
 };
-pub use safety::{Fault, SafetyLimits, Supervisor};
+pub use safety::{Fault, SafetyLimits, Supervisor, SupervisorState};
 pub use velocity::VelocityEstimator;
 
 /// Re-export of the nalgebra version the traits use (`DMatrix` in [`Kinematics::forward`]).

@@ -1,8 +1,19 @@
 //! Plug-in points: the robot's kinematics, its nominal inertia, and an optional torque model.
 //!
-//! Each trait has one or two required methods; everything else has a default. A blanket
-//! implementation for `&mut T` lets a caller keep ownership of a provider and lend it to a
-//! controller.
+//! Each trait has one or two required methods; everything else has a default. Blanket
+//! implementations for `&T` and `Box<T>` let a caller keep ownership of a provider and lend it
+//! to a controller, or box it behind a `dyn`.
+//!
+//! ## Model and scratch (why `type Scratch`)
+//!
+//! As Pinocchio keeps its `Model` (never modified by the algorithms) apart from its `Data`
+//! (the buffers, "in order to prevent memory allocation"), a provider is immutable during a
+//! tick: every method takes `&self`. A provider that needs mutable working memory (a full
+//! 6 × n Jacobian to pick rows from, the spatial quantities of a recursive algorithm) declares
+//! it as its associated type `Scratch`, allocates it once in `new_scratch` (at set-up, by
+//! [`crate::Umc::new_state`]) and receives it as `&mut Self::Scratch` in every evaluation.
+//! Providers that need none use `()`. So one model can serve several controller states (two
+//! arms of the same kind, a simulation and its replay) and a tick never allocates.
 
 use nalgebra::DMatrix;
 
@@ -58,11 +69,19 @@ impl core::fmt::Display for KinematicsFault {
 /// coordinates are not a vector (orientation) also override
 /// [`task_error`](Kinematics::task_error).
 ///
-/// The controller calls `forward` once per tick with buffers it allocated at set-up, so an
-/// implementation for the real-time loop must not allocate.
+/// The controller calls `forward` once per tick with buffers it allocated at set-up (the
+/// Jacobian, `x`, and the provider's own [`Scratch`](Kinematics::Scratch) from
+/// [`new_scratch`](Kinematics::new_scratch)), so an implementation for the real-time loop must
+/// not allocate. See the module docs for why the scratch is an associated type.
 pub trait Kinematics {
+    /// Mutable working memory of one evaluation (`()` if none), owned by the controller state.
+    type Scratch;
+
     /// Sizes of configuration and task space. Must not change after construction.
     fn dims(&self) -> KinematicsDims;
+
+    /// Allocates the scratch (called at set-up only, never in the tick).
+    fn new_scratch(&self) -> Self::Scratch;
 
     /// Writes the task coordinates `x(q)` (length `dims().coords`) and the Jacobian `J(q)`
     /// (`dims().task × dims().dof`, already sized; overwrite every entry).
@@ -70,7 +89,8 @@ pub trait Kinematics {
     /// Rows of `J` are the task velocities: for a pose task, the linear velocity of the tool
     /// point followed by the angular velocity, both in base-frame axes.
     fn forward(
-        &mut self,
+        &self,
+        scratch: &mut Self::Scratch,
         q: &[f64],
         x: &mut [f64],
         jacobian: &mut DMatrix<f64>,
@@ -87,17 +107,22 @@ pub trait Kinematics {
     }
 }
 
-impl<T: Kinematics + ?Sized> Kinematics for &mut T {
+impl<T: Kinematics + ?Sized> Kinematics for &T {
+    type Scratch = T::Scratch;
     fn dims(&self) -> KinematicsDims {
         (**self).dims()
     }
+    fn new_scratch(&self) -> Self::Scratch {
+        (**self).new_scratch()
+    }
     fn forward(
-        &mut self,
+        &self,
+        scratch: &mut Self::Scratch,
         q: &[f64],
         x: &mut [f64],
         jacobian: &mut DMatrix<f64>,
     ) -> Result<(), KinematicsFault> {
-        (**self).forward(q, x, jacobian)
+        (**self).forward(scratch, q, x, jacobian)
     }
     fn task_error(&self, x: &[f64], x_ref: &[f64], e: &mut [f64]) {
         (**self).task_error(x, x_ref, e)
@@ -105,16 +130,21 @@ impl<T: Kinematics + ?Sized> Kinematics for &mut T {
 }
 
 impl<T: Kinematics + ?Sized> Kinematics for alloc::boxed::Box<T> {
+    type Scratch = T::Scratch;
     fn dims(&self) -> KinematicsDims {
         (**self).dims()
     }
+    fn new_scratch(&self) -> Self::Scratch {
+        (**self).new_scratch()
+    }
     fn forward(
-        &mut self,
+        &self,
+        scratch: &mut Self::Scratch,
         q: &[f64],
         x: &mut [f64],
         jacobian: &mut DMatrix<f64>,
     ) -> Result<(), KinematicsFault> {
-        (**self).forward(q, x, jacobian)
+        (**self).forward(scratch, q, x, jacobian)
     }
     fn task_error(&self, x: &[f64], x_ref: &[f64], e: &mut [f64]) {
         (**self).task_error(x, x_ref, e)
@@ -132,11 +162,14 @@ pub struct JointSpace {
 }
 
 impl Kinematics for JointSpace {
+    type Scratch = ();
     fn dims(&self) -> KinematicsDims {
         KinematicsDims::vector(self.dof, self.dof)
     }
+    fn new_scratch(&self) {}
     fn forward(
-        &mut self,
+        &self,
+        _scratch: &mut (),
         q: &[f64],
         x: &mut [f64],
         jacobian: &mut DMatrix<f64>,
@@ -154,8 +187,14 @@ impl Kinematics for JointSpace {
 /// return `true` from [`is_constant`](NominalInertia::is_constant), so the controller factors it
 /// once.
 pub trait NominalInertia {
+    /// Mutable working memory of one evaluation (`()` if none), owned by the controller state.
+    type Scratch;
+
+    /// Allocates the scratch (called at set-up only, never in the tick).
+    fn new_scratch(&self) -> Self::Scratch;
+
     /// Writes `A_n(q)` (`n × n`, symmetric positive definite, already sized).
-    fn inertia(&mut self, q: &[f64], a_n: &mut DMatrix<f64>);
+    fn inertia(&self, scratch: &mut Self::Scratch, q: &[f64], a_n: &mut DMatrix<f64>);
 
     /// `true` if `A_n` does not depend on `q`. Default: `false`.
     fn is_constant(&self) -> bool {
@@ -163,9 +202,26 @@ pub trait NominalInertia {
     }
 }
 
-impl<T: NominalInertia + ?Sized> NominalInertia for &mut T {
-    fn inertia(&mut self, q: &[f64], a_n: &mut DMatrix<f64>) {
-        (**self).inertia(q, a_n)
+impl<T: NominalInertia + ?Sized> NominalInertia for &T {
+    type Scratch = T::Scratch;
+    fn new_scratch(&self) -> Self::Scratch {
+        (**self).new_scratch()
+    }
+    fn inertia(&self, scratch: &mut Self::Scratch, q: &[f64], a_n: &mut DMatrix<f64>) {
+        (**self).inertia(scratch, q, a_n)
+    }
+    fn is_constant(&self) -> bool {
+        (**self).is_constant()
+    }
+}
+
+impl<T: NominalInertia + ?Sized> NominalInertia for alloc::boxed::Box<T> {
+    type Scratch = T::Scratch;
+    fn new_scratch(&self) -> Self::Scratch {
+        (**self).new_scratch()
+    }
+    fn inertia(&self, scratch: &mut Self::Scratch, q: &[f64], a_n: &mut DMatrix<f64>) {
+        (**self).inertia(scratch, q, a_n)
     }
     fn is_constant(&self) -> bool {
         (**self).is_constant()
@@ -199,7 +255,9 @@ impl ConstantInertia {
 }
 
 impl NominalInertia for ConstantInertia {
-    fn inertia(&mut self, _q: &[f64], a_n: &mut DMatrix<f64>) {
+    type Scratch = ();
+    fn new_scratch(&self) {}
+    fn inertia(&self, _scratch: &mut (), _q: &[f64], a_n: &mut DMatrix<f64>) {
         a_n.copy_from(&self.matrix);
     }
     fn is_constant(&self) -> bool {
@@ -213,19 +271,59 @@ impl NominalInertia for ConstantInertia {
 ///
 /// `()` implements it as "no model" at no cost.
 pub trait TorqueModel {
+    /// Mutable working memory of one evaluation (`()` if none), owned by the controller state.
+    type Scratch;
+
+    /// Allocates the scratch (called at set-up only, never in the tick).
+    fn new_scratch(&self) -> Self::Scratch;
+
     /// Adds nothing and returns `false` when there is no model. Otherwise writes the modelled
     /// torque at `(q, q̇)` into `out` (length `n`, N·m or N) and returns `true`.
-    fn model_torque(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) -> bool;
+    fn model_torque(
+        &self,
+        scratch: &mut Self::Scratch,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) -> bool;
 }
 
 impl TorqueModel for () {
-    fn model_torque(&mut self, _q: &[f64], _qd: &[f64], _out: &mut [f64]) -> bool {
+    type Scratch = ();
+    fn new_scratch(&self) {}
+    fn model_torque(&self, _scratch: &mut (), _q: &[f64], _qd: &[f64], _out: &mut [f64]) -> bool {
         false
     }
 }
 
-impl<T: TorqueModel + ?Sized> TorqueModel for &mut T {
-    fn model_torque(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) -> bool {
-        (**self).model_torque(q, qd, out)
+impl<T: TorqueModel + ?Sized> TorqueModel for &T {
+    type Scratch = T::Scratch;
+    fn new_scratch(&self) -> Self::Scratch {
+        (**self).new_scratch()
+    }
+    fn model_torque(
+        &self,
+        scratch: &mut Self::Scratch,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) -> bool {
+        (**self).model_torque(scratch, q, qd, out)
+    }
+}
+
+impl<T: TorqueModel + ?Sized> TorqueModel for alloc::boxed::Box<T> {
+    type Scratch = T::Scratch;
+    fn new_scratch(&self) -> Self::Scratch {
+        (**self).new_scratch()
+    }
+    fn model_torque(
+        &self,
+        scratch: &mut Self::Scratch,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) -> bool {
+        (**self).model_torque(scratch, q, qd, out)
     }
 }

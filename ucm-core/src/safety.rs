@@ -4,7 +4,7 @@
 //! The controller itself already guarantees a finite torque within `±torque_limit` and the
 //! `torque_rate_limit` on every tick, good or bad ([`crate::Umc::step`]). The [`Supervisor`]
 //! adds the checks a motor driver wants before it trusts a controller, and turns any of them,
-//! and any tick error, into a *latched* fault: from then on, until [`Supervisor::resume`], the
+//! and any tick error, into a *latched* fault: from then on, until [`SupervisorState::resume`], the
 //! output is the safe torque
 //!
 //! $$T_{safe} = \operatorname{clamp}\big(g(q) - A_n\, b\, \dot q\big)$$
@@ -17,7 +17,7 @@
 use alloc::vec;
 use alloc::vec::Vec;
 
-use crate::controller::{TickInput, TickOutput, Umc};
+use crate::controller::{TickInput, TickOutput, Umc, UmcState};
 use crate::error::{ParamError, TickError};
 use crate::plugin::{Kinematics, NominalInertia, TorqueModel};
 
@@ -83,15 +83,50 @@ pub enum Fault {
     },
 }
 
-/// A [`Umc`] behind a safety layer. See the module docs.
+/// A [`Umc`] behind a safety layer: the model half (limits and controller), immutable while
+/// the robot runs, like the controller itself. The latched fault and the buffers live in a
+/// [`SupervisorState`] from [`Supervisor::new_state`], which owns the controller's
+/// [`UmcState`]. See the module docs.
 pub struct Supervisor<K, I, M = ()> {
     umc: Umc<K, I, M>,
     limits: SafetyLimits,
+}
+
+/// The mutable half of a [`Supervisor`]: the controller's state, the latched fault, the capped
+/// force references and the last torque output.
+pub struct SupervisorState<K: Kinematics, I: NominalInertia, M: TorqueModel> {
+    umc: UmcState<K, I, M>,
     fault: Option<Fault>,
     f_pos: Vec<f64>,
     f_neg: Vec<f64>,
     /// The torque output last tick (the rate limit is measured from it).
     last: Vec<f64>,
+}
+
+impl<K: Kinematics, I: NominalInertia, M: TorqueModel> SupervisorState<K, I, M> {
+    /// The latched fault, if any.
+    pub fn fault(&self) -> Option<Fault> {
+        self.fault
+    }
+
+    /// Clears a latched fault and resets the controller's observers, so that the next tick
+    /// starts as the first one did (the torque-rate limit still applies from the last output).
+    /// Returns the fault that was cleared.
+    pub fn resume(&mut self) -> Option<Fault> {
+        self.umc.reset();
+        self.fault.take()
+    }
+
+    /// The controller's state.
+    pub fn controller_state(&self) -> &UmcState<K, I, M> {
+        &self.umc
+    }
+
+    fn remember(&mut self, out: &TickOutput) {
+        if out.torque.len() == self.last.len() {
+            self.last.copy_from_slice(&out.torque);
+        }
+    }
 }
 
 impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Supervisor<K, I, M> {
@@ -122,16 +157,22 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Supervisor<K, I, M> {
                 value: limits.max_period_ratio - limits.min_period_ratio,
             });
         }
-        let m = umc.dims().task;
-        let n = umc.dims().dof;
-        Ok(Self {
-            umc,
-            limits,
+        Ok(Self { umc, limits })
+    }
+
+    /// Allocates a state (the controller's [`UmcState`] and the supervisor's buffers), no
+    /// fault latched.
+    #[must_use]
+    pub fn new_state(&self) -> SupervisorState<K, I, M> {
+        let m = self.umc.dims().task;
+        let n = self.umc.dims().dof;
+        SupervisorState {
+            umc: self.umc.new_state(),
             fault: None,
             f_pos: vec![0.0; m],
             f_neg: vec![0.0; m],
             last: vec![0.0; n],
-        })
+        }
     }
 
     /// The controller.
@@ -139,29 +180,26 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Supervisor<K, I, M> {
         &self.umc
     }
 
-    /// The controller, mutably (e.g. to allocate its output buffer).
+    /// The controller, mutably (e.g. to change a tool offset between ticks).
     pub fn controller_mut(&mut self) -> &mut Umc<K, I, M> {
         &mut self.umc
     }
 
-    /// The latched fault, if any.
-    pub fn fault(&self) -> Option<Fault> {
-        self.fault
-    }
-
-    /// Clears a latched fault and resets the controller's observers, so that the next tick
-    /// starts as the first one did (the torque-rate limit still applies from the last output).
-    /// Returns the fault that was cleared.
-    pub fn resume(&mut self) -> Option<Fault> {
-        self.umc.reset();
-        self.fault.take()
+    /// The limits.
+    pub fn limits(&self) -> &SafetyLimits {
+        &self.limits
     }
 
     /// One period. While a fault is latched, writes the safe torque and returns it.
-    pub fn step(&mut self, input: &TickInput<'_>, out: &mut TickOutput) -> Result<(), Fault> {
-        if let Some(f) = self.fault {
-            self.umc.safe_torque(input.q, input.qd, out);
-            self.remember(out);
+    pub fn step(
+        &self,
+        state: &mut SupervisorState<K, I, M>,
+        input: &TickInput<'_>,
+        out: &mut TickOutput,
+    ) -> Result<(), Fault> {
+        if let Some(f) = state.fault {
+            self.umc.safe_torque(&mut state.umc, input.q, input.qd, out);
+            state.remember(out);
             return Err(f);
         }
         let nominal = self.umc.params().dt;
@@ -170,10 +208,10 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Supervisor<K, I, M> {
             && dt >= self.limits.min_period_ratio * nominal
             && dt <= self.limits.max_period_ratio * nominal)
         {
-            return self.latch(Fault::Period { dt }, input, out);
+            return self.latch(state, Fault::Period { dt }, input, out);
         }
         let cap = self.limits.force_reference_cap;
-        let m = self.f_pos.len();
+        let m = state.f_pos.len();
         if input.f_pos.len() != m || input.f_neg.len() != m {
             let (field, got) = if input.f_pos.len() != m {
                 (crate::InputField::ForcePositive, input.f_pos.len())
@@ -185,65 +223,60 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Supervisor<K, I, M> {
                 expected: m,
                 got,
             };
-            return self.latch(Fault::Tick(e), input, out);
+            return self.latch(state, Fault::Tick(e), input, out);
         }
         for i in 0..m {
             // NaN passes through min/max unchanged only if both are NaN; keep it so the
             // controller reports it.
-            self.f_pos[i] = if input.f_pos[i].is_nan() {
+            state.f_pos[i] = if input.f_pos[i].is_nan() {
                 f64::NAN
             } else {
                 input.f_pos[i].min(cap)
             };
-            self.f_neg[i] = if input.f_neg[i].is_nan() {
+            state.f_neg[i] = if input.f_neg[i].is_nan() {
                 f64::NAN
             } else {
                 input.f_neg[i].max(-cap)
             };
         }
         let capped = TickInput {
-            f_pos: &self.f_pos,
-            f_neg: &self.f_neg,
+            f_pos: &state.f_pos,
+            f_neg: &state.f_neg,
             ..*input
         };
-        if let Err(e) = self.umc.step(&capped, out) {
+        if let Err(e) = self.umc.step(&mut state.umc, &capped, out) {
             // The controller already wrote its safe torque.
-            self.fault = Some(Fault::Tick(e));
-            self.remember(out);
+            state.fault = Some(Fault::Tick(e));
+            state.remember(out);
             return Err(Fault::Tick(e));
         }
         for i in 0..m {
             let f = out.force[i];
             if f.abs() > self.limits.contact_force_fault {
-                return self.latch(Fault::ContactForce { axis: i, force: f }, input, out);
+                return self.latch(state, Fault::ContactForce { axis: i, force: f }, input, out);
             }
             let v = out.xd[i];
             if !out.mode[i].is_force() && v.abs() > self.limits.free_speed_fault {
-                return self.latch(Fault::Speed { axis: i, speed: v }, input, out);
+                return self.latch(state, Fault::Speed { axis: i, speed: v }, input, out);
             }
         }
-        self.remember(out);
+        state.remember(out);
         Ok(())
     }
 
-    fn remember(&mut self, out: &TickOutput) {
-        if out.torque.len() == self.last.len() {
-            self.last.copy_from_slice(&out.torque);
-        }
-    }
-
     fn latch(
-        &mut self,
+        &self,
+        state: &mut SupervisorState<K, I, M>,
         f: Fault,
         input: &TickInput<'_>,
         out: &mut TickOutput,
     ) -> Result<(), Fault> {
-        self.fault = Some(f);
+        state.fault = Some(f);
         // Rate-limit the safe torque from what was applied last tick, not from what the
         // controller computed this tick.
-        self.umc.set_previous_torque(&self.last);
-        self.umc.safe_torque(input.q, input.qd, out);
-        self.remember(out);
+        state.umc.set_previous_torque(&state.last);
+        self.umc.safe_torque(&mut state.umc, input.q, input.qd, out);
+        state.remember(out);
         Err(f)
     }
 }

@@ -1,10 +1,8 @@
 //! The tick allocates nothing: a counting global allocator over 10 000 steps, for a 2-DOF and
 //! a 7-DOF (redundant, 6-D task, full inertia, reaction force observer, torque model)
-//! configuration, including ticks that fail on bad input.
-#![allow(unsafe_code)]
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+//! configuration, including ticks that fail on bad input. The counter
+//! ([`ucm_testkit::CountingAlloc`]) counts only on the thread that measures, so other threads
+//! of the test process cannot land in the window.
 
 use ucm_core::nalgebra::DMatrix;
 use ucm_core::{
@@ -12,37 +10,21 @@ use ucm_core::{
     NominalInertia, TickInput, TorqueModel, Umc, UmcParams,
 };
 
-struct Counting;
-
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards to the system allocator; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static ALLOC: ucm_testkit::CountingAlloc = ucm_testkit::CountingAlloc;
 
 /// A 7-joint robot with a configuration-dependent 6 × 7 Jacobian.
 struct Seven;
 
 impl Kinematics for Seven {
+    type Scratch = ();
     fn dims(&self) -> KinematicsDims {
         KinematicsDims::vector(7, 6)
     }
+    fn new_scratch(&self) {}
     fn forward(
-        &mut self,
+        &self,
+        _: &mut (),
         q: &[f64],
         x: &mut [f64],
         j: &mut DMatrix<f64>,
@@ -63,7 +45,9 @@ impl Kinematics for Seven {
 struct Varying;
 
 impl NominalInertia for Varying {
-    fn inertia(&mut self, q: &[f64], a: &mut DMatrix<f64>) {
+    type Scratch = ();
+    fn new_scratch(&self) {}
+    fn inertia(&self, _: &mut (), q: &[f64], a: &mut DMatrix<f64>) {
         for r in 0..7 {
             for c in 0..7 {
                 a[(r, c)] = if r == c {
@@ -79,7 +63,9 @@ impl NominalInertia for Varying {
 struct Gravity;
 
 impl TorqueModel for Gravity {
-    fn model_torque(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) -> bool {
+    type Scratch = ();
+    fn new_scratch(&self) {}
+    fn model_torque(&self, _: &mut (), q: &[f64], qd: &[f64], out: &mut [f64]) -> bool {
         for i in 0..out.len() {
             out[i] = 2.0 * q[i].sin() + 0.1 * qd[i];
         }
@@ -88,11 +74,12 @@ impl TorqueModel for Gravity {
 }
 
 fn count<F: FnMut(usize)>(steps: usize, mut f: F) -> usize {
-    let before = ALLOCS.load(Ordering::SeqCst);
-    for k in 0..steps {
-        f(k);
-    }
-    ALLOCS.load(Ordering::SeqCst) - before
+    let ((), counted) = ucm_testkit::measure(|| {
+        for k in 0..steps {
+            f(k);
+        }
+    });
+    counted.calls
 }
 
 #[test]
@@ -100,12 +87,13 @@ fn ticks_allocate_nothing() {
     // 2-DOF, measured force, Table 1 gains.
     let mut p = UmcParams::paper_table1();
     p.torque_limit = vec![1.0, 1.0];
-    let mut umc = Umc::new(
+    let umc = Umc::new(
         JointSpace { dof: 2 },
         ConstantInertia::diagonal(&[0.3, 0.4]),
         p,
     )
     .unwrap();
+    let mut state = umc.new_state();
     let mut out = umc.new_output();
     let (mut q, mut qd) = ([0.0f64; 2], [0.0f64; 2]);
     let n2 = count(10_000, |k| {
@@ -130,14 +118,14 @@ fn ticks_allocate_nothing() {
             force: Some(&force),
             dt: 200e-6,
         };
-        let _ = umc.step(&input, &mut out);
+        let _ = umc.step(&mut state, &input, &mut out);
         if k % 1000 == 999 {
             // A failing tick must not allocate either.
             let bad = TickInput {
                 dt: f64::NAN,
                 ..input
             };
-            assert!(umc.step(&bad, &mut out).is_err());
+            assert!(umc.step(&mut state, &bad, &mut out).is_err());
         }
         for i in 0..2 {
             qd[i] += 200e-6 * (out.torque[i] - force[i]) / 0.35;
@@ -150,7 +138,8 @@ fn ticks_allocate_nothing() {
     let mut p = UmcParams::new(7, 6);
     p.force_source = ForceSource::ReactionObserver { bandwidth: 2500.0 };
     p.torque_limit = vec![50.0; 7];
-    let mut umc = Umc::with_model(Seven, Varying, Gravity, p).unwrap();
+    let umc = Umc::with_model(Seven, Varying, Gravity, p).unwrap();
+    let mut state = umc.new_state();
     let mut out = umc.new_output();
     let mut q = [0.1f64; 7];
     let mut qd = [0.0f64; 7];
@@ -168,7 +157,7 @@ fn ticks_allocate_nothing() {
             force: None,
             dt: 200e-6,
         };
-        let _ = umc.step(&input, &mut out);
+        let _ = umc.step(&mut state, &input, &mut out);
         for i in 0..7 {
             qd[i] += 200e-6 * (out.torque[i] - 2.0 * q[i].sin()) / 1.0;
             q[i] += 200e-6 * qd[i];
@@ -176,4 +165,6 @@ fn ticks_allocate_nothing() {
     });
     assert_eq!(n7, 0, "7-DOF tick allocated {n7} times");
     assert!(out.torque.iter().all(|t| t.is_finite()));
+    // The counter itself works on this thread.
+    assert!(ucm_testkit::is_installed());
 }

@@ -36,11 +36,11 @@ fn dob_step_response_is_the_first_order_closed_form() {
         let mut p = UmcParams::new(1, 1);
         p.discretization = disc;
         let g = p.dob_bandwidth[0];
-        let mut umc =
-            Umc::new(JointSpace { dof: 1 }, ConstantInertia::diagonal(&[0.5]), p).unwrap();
+        let umc = Umc::new(JointSpace { dof: 1 }, ConstantInertia::diagonal(&[0.5]), p).unwrap();
         let mut plant = PointMass::new(&[0.5], &[0.0]);
         let d = 1.5;
         let j0 = 100;
+        let mut state = umc.new_state();
         let mut out = umc.new_output();
         let mut worst: f64 = 0.0;
         for j in 0..400 {
@@ -56,7 +56,7 @@ fn dob_step_response_is_the_first_order_closed_form() {
                 force: Some(&f),
                 dt: DT,
             };
-            umc.step(&input, &mut out).unwrap();
+            umc.step(&mut state, &input, &mut out).unwrap();
             let k = j as i64 - j0 as i64;
             let expected = if k <= 0 {
                 0.0
@@ -90,7 +90,8 @@ fn saturation_boundaries_of_eq27() {
     p.rho = vec![0.0625];
     p.d_en = vec![16.0];
     p.soft_start_speed = vec![f64::INFINITY];
-    let mut umc = Umc::new(JointSpace { dof: 1 }, ConstantInertia::diagonal(&[1.0]), p).unwrap();
+    let umc = Umc::new(JointSpace { dof: 1 }, ConstantInertia::diagonal(&[1.0]), p).unwrap();
+    let mut state = umc.new_state();
     let mut out = umc.new_output();
     // s = c (q − x_ref) with q̇ = ẋ_ref = 0; limits −ρF⁺ = −0.125 and −ρF⁻ = +0.1875.
     let cases = [
@@ -103,7 +104,7 @@ fn saturation_boundaries_of_eq27() {
         (0.0, AxisMode::Position),
     ];
     for (s, mode) in cases {
-        umc.reset();
+        state.reset();
         let x_ref = [-s / 32.0];
         let force = [0.4];
         let input = TickInput {
@@ -117,7 +118,7 @@ fn saturation_boundaries_of_eq27() {
             force: Some(&force),
             dt: DT,
         };
-        umc.step(&input, &mut out).unwrap();
+        umc.step(&mut state, &input, &mut out).unwrap();
         assert_eq!(out.mode[0], mode, "s = {s}");
         let (eta, alpha) = match mode {
             AxisMode::Position => (s, 1.0),
@@ -141,11 +142,11 @@ fn saturation_boundaries_of_eq27() {
 #[test]
 fn free_motion_converges_at_the_rates_of_c_and_k() {
     let k = 2000.0;
-    let mut umc = joint_umc(&[0.5], 1.0, k);
+    let umc = joint_umc(&[0.5], 1.0, k);
     let e0 = 1e-3; // s = c e0 = 0.04, inside the ±0.12 band
     let mut plant = PointMass::new(&[0.5], &[e0]);
     let log = run_point_mass(
-        &mut umc,
+        &umc,
         &mut plant,
         1000,
         DT,
@@ -167,14 +168,14 @@ fn free_motion_converges_at_the_rates_of_c_and_k() {
 }
 
 fn wall_scenario(nominal_scale: f64, ref_pos: f64) -> (Vec<Sample>, f64) {
-    let mut umc = joint_umc(&[0.5], nominal_scale, 5000.0);
+    let umc = joint_umc(&[0.5], nominal_scale, 5000.0);
     let mut plant = PointMass::new(&[0.5], &[0.0]);
     plant.walls.push(Wall::new(0, 0.01, 1.0));
     let f_ref = 2.0;
     // Reference ramps from 0 to ref_pos (behind the wall) in 0.4 s, then holds: it reaches the
     // wall at 0.075 m/s, so the impact force stays near v/ρ = 1.25 N.
     let log = run_point_mass(
-        &mut umc,
+        &umc,
         &mut plant,
         (0.8 / DT) as usize,
         DT,
@@ -222,7 +223,7 @@ fn pressing_beyond_the_wall_regulates_the_force() {
 /// tracking, with no contact force and a small error.
 #[test]
 fn leaving_contact_returns_to_position_tracking() {
-    let mut umc = joint_umc(&[0.5], 1.0, 5000.0);
+    let umc = joint_umc(&[0.5], 1.0, 5000.0);
     let mut plant = PointMass::new(&[0.5], &[0.0]);
     plant.walls.push(Wall::new(0, 0.01, 1.0));
     // Into the wall (0 → 0.03 in 0.2 s), hold, then back out to 0 over 0.3 s from t = 0.5 s.
@@ -241,7 +242,7 @@ fn leaving_contact_returns_to_position_tracking() {
         rf
     };
     let log = run_point_mass(
-        &mut umc,
+        &umc,
         &mut plant,
         (1.2 / DT) as usize,
         DT,
@@ -280,11 +281,10 @@ fn converges_from_ten_times_beyond_saturation() {
             p.anti_windup.saturated_speed_limit = vec![f64::INFINITY];
             p.anti_windup.observe_applied_acceleration = false;
         }
-        let mut umc =
-            Umc::new(JointSpace { dof: 1 }, ConstantInertia::diagonal(&[0.5]), p).unwrap();
+        let umc = Umc::new(JointSpace { dof: 1 }, ConstantInertia::diagonal(&[0.5]), p).unwrap();
         let mut plant = PointMass::new(&[0.5], &[e0]);
         run_point_mass(
-            &mut umc,
+            &umc,
             &mut plant,
             (1.0 / DT) as usize,
             DT,
@@ -331,10 +331,10 @@ fn thirty_percent_inertia_error_still_converges() {
             100.0 * max_rel
         );
         assert!(max_rel < 0.02, "scale {scale}");
-        let mut umc = joint_umc(&[0.5], scale, 5000.0);
+        let umc = joint_umc(&[0.5], scale, 5000.0);
         let mut plant = PointMass::new(&[0.5], &[1e-3]);
         let log = run_point_mass(
-            &mut umc,
+            &umc,
             &mut plant,
             2000,
             DT,
@@ -356,7 +356,7 @@ fn two_dof_tracks_position_on_one_axis_and_force_on_the_other() {
     let mut p = UmcParams::paper_table1();
     p.torque_limit = vec![50.0, 50.0];
     let mass = [0.4, 0.6];
-    let mut umc = Umc::new(JointSpace { dof: 2 }, ConstantInertia::diagonal(&mass), p).unwrap();
+    let umc = Umc::new(JointSpace { dof: 2 }, ConstantInertia::diagonal(&mass), p).unwrap();
     let mut plant = PointMass::new(&mass, &[0.0, 0.0]);
     plant.walls.push(Wall::new(1, 0.005, 1.0));
     let pi = std::f64::consts::PI;
@@ -370,7 +370,7 @@ fn two_dof_tracks_position_on_one_axis_and_force_on_the_other() {
         r
     };
     let log = run_point_mass(
-        &mut umc,
+        &umc,
         &mut plant,
         (2.0 / DT) as usize,
         DT,
@@ -404,7 +404,9 @@ struct ModelInertia {
 }
 
 impl ucm_core::NominalInertia for ModelInertia {
-    fn inertia(&mut self, q: &[f64], a_n: &mut ucm_core::nalgebra::DMatrix<f64>) {
+    type Scratch = ();
+    fn new_scratch(&self) {}
+    fn inertia(&self, _: &mut (), q: &[f64], a_n: &mut ucm_core::nalgebra::DMatrix<f64>) {
         let m = self.plant.mass_matrix(q);
         for r in 0..2 {
             for c in 0..2 {
@@ -423,7 +425,8 @@ fn two_link_circle(mode: TaskAlpha, nominal: impl ucm_core::NominalInertia) -> f
     let mut p = UmcParams::new(2, 2);
     p.task_alpha = mode;
     p.k = vec![3000.0; 2];
-    let mut umc = Umc::new(arm, nominal, p).unwrap();
+    let umc = Umc::new(arm, nominal, p).unwrap();
+    let mut state = umc.new_state();
     let mut out = umc.new_output();
     let mut errs = Vec::new();
     let w = std::f64::consts::PI;
@@ -447,7 +450,8 @@ fn two_link_circle(mode: TaskAlpha, nominal: impl ucm_core::NominalInertia) -> f
             force: Some(&f),
             dt: DT,
         };
-        if umc.step(&input, &mut out).is_err() || plant.q.iter().any(|q| !q.is_finite()) {
+        if umc.step(&mut state, &input, &mut out).is_err() || plant.q.iter().any(|q| !q.is_finite())
+        {
             return f64::INFINITY;
         }
         if t > 0.5 {
@@ -519,11 +523,14 @@ fn redundant_robot_holds_its_posture_in_the_null_space() {
     use ucm_core::{Kinematics, KinematicsDims, KinematicsFault};
     struct Linear;
     impl Kinematics for Linear {
+        type Scratch = ();
+        fn new_scratch(&self) {}
         fn dims(&self) -> KinematicsDims {
             KinematicsDims::vector(3, 2)
         }
         fn forward(
-            &mut self,
+            &self,
+            _: &mut (),
             q: &[f64],
             x: &mut [f64],
             j: &mut DMatrix<f64>,
@@ -541,8 +548,9 @@ fn redundant_robot_holds_its_posture_in_the_null_space() {
     let mass = [0.5, 0.4, 0.3];
     let mut p = UmcParams::new(3, 2);
     p.null_space.posture = Some(vec![0.0, 0.0, 0.0]);
-    let mut umc = Umc::new(Linear, ConstantInertia::diagonal(&mass), p).unwrap();
+    let umc = Umc::new(Linear, ConstantInertia::diagonal(&mass), p).unwrap();
     let mut plant = PointMass::new(&mass, &[0.002, -0.001, 0.003]);
+    let mut state = umc.new_state();
     let mut out = umc.new_output();
     for _ in 0..(4.0 / DT) as usize {
         let f = [0.0, 0.0];
@@ -557,7 +565,7 @@ fn redundant_robot_holds_its_posture_in_the_null_space() {
             force: Some(&f),
             dt: DT,
         };
-        umc.step(&input, &mut out).unwrap();
+        umc.step(&mut state, &input, &mut out).unwrap();
         plant.advance(&out.torque, DT);
     }
     // Task converged; the remaining freedom went to the configuration closest to the posture
@@ -590,9 +598,12 @@ fn redundant_robot_holds_its_posture_in_the_null_space() {
 /// Bad input: every field, NaN and ±∞: an error naming it, and a finite safe torque.
 #[test]
 fn non_finite_inputs_give_an_error_and_a_finite_safe_output() {
-    let mut umc = joint_umc(&[0.5, 0.5], 1.0, 5000.0);
+    let umc = joint_umc(&[0.5, 0.5], 1.0, 5000.0);
+    let mut state = umc.new_state();
     let mut out = umc.new_output();
-    let good = |umc: &mut Umc<JointSpace, ConstantInertia>, out: &mut ucm_core::TickOutput| {
+    let good = |umc: &Umc<JointSpace, ConstantInertia>,
+                state: &mut ucm_core::UmcState<JointSpace, ConstantInertia, ()>,
+                out: &mut ucm_core::TickOutput| {
         let input = TickInput {
             q: &[0.01, 0.0],
             qd: &[0.0, 0.1],
@@ -604,10 +615,10 @@ fn non_finite_inputs_give_an_error_and_a_finite_safe_output() {
             force: Some(&[0.0, 0.0]),
             dt: DT,
         };
-        umc.step(&input, out)
+        umc.step(state, &input, out)
     };
     for _ in 0..10 {
-        good(&mut umc, &mut out).unwrap();
+        good(&umc, &mut state, &mut out).unwrap();
     }
     for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
         for field in 0..9 {
@@ -635,11 +646,11 @@ fn non_finite_inputs_give_an_error_and_a_finite_safe_output() {
                 force: Some(&v[7]),
                 dt: v[8][0],
             };
-            let r = umc.step(&input, &mut out);
+            let r = umc.step(&mut state, &input, &mut out);
             assert!(r.is_err(), "field {field} value {bad}");
             assert!(out.torque.iter().all(|t| t.is_finite()));
             // The next good tick works again.
-            good(&mut umc, &mut out).unwrap();
+            good(&umc, &mut state, &mut out).unwrap();
         }
     }
     // Wrong lengths and wrong signs.
@@ -655,7 +666,7 @@ fn non_finite_inputs_give_an_error_and_a_finite_safe_output() {
         dt: DT,
     };
     assert!(matches!(
-        umc.step(&input, &mut out),
+        umc.step(&mut state, &input, &mut out),
         Err(TickError::WrongLength { .. })
     ));
     let input = TickInput {
@@ -663,7 +674,7 @@ fn non_finite_inputs_give_an_error_and_a_finite_safe_output() {
         ..input
     };
     assert!(matches!(
-        umc.step(&input, &mut out),
+        umc.step(&mut state, &input, &mut out),
         Err(TickError::ForceSign { index: 1, .. })
     ));
     let input = TickInput {
@@ -671,20 +682,26 @@ fn non_finite_inputs_give_an_error_and_a_finite_safe_output() {
         force: None,
         ..input
     };
-    assert_eq!(umc.step(&input, &mut out), Err(TickError::MissingForce));
+    assert_eq!(
+        umc.step(&mut state, &input, &mut out),
+        Err(TickError::MissingForce)
+    );
     let input = TickInput {
         force: Some(&[0.0, 0.0]),
         dt: 0.0,
         ..input
     };
-    assert_eq!(umc.step(&input, &mut out), Err(TickError::Period));
+    assert_eq!(
+        umc.step(&mut state, &input, &mut out),
+        Err(TickError::Period)
+    );
     // Finite but absurd inputs overflow inside the tick: reported, torque still finite.
     let input = TickInput {
         dt: DT,
         q: &[1e300, -1e300],
         ..input
     };
-    let r = umc.step(&input, &mut out);
+    let r = umc.step(&mut state, &input, &mut out);
     assert!(out.torque.iter().all(|t| t.is_finite()), "{r:?}");
 }
 
@@ -716,9 +733,10 @@ fn rfob_wall(k: f64) -> (f64, f64) {
     let mut p = UmcParams::new(1, 1);
     p.force_source = ForceSource::ReactionObserver { bandwidth: 2500.0 };
     p.k = vec![k];
-    let mut umc = Umc::new(JointSpace { dof: 1 }, ConstantInertia::diagonal(&[0.5]), p).unwrap();
+    let umc = Umc::new(JointSpace { dof: 1 }, ConstantInertia::diagonal(&[0.5]), p).unwrap();
     let mut plant = PointMass::new(&[0.5], &[0.0]);
     plant.walls.push(Wall::new(0, 0.01, 1.0));
+    let mut state = umc.new_state();
     let mut out = umc.new_output();
     let mut forces = Vec::new();
     for k in 0..(0.8 / DT) as usize {
@@ -736,7 +754,7 @@ fn rfob_wall(k: f64) -> (f64, f64) {
             force: None,
             dt: DT,
         };
-        umc.step(&input, &mut out).unwrap();
+        umc.step(&mut state, &input, &mut out).unwrap();
         forces.push((t, plant.contact_force()[0], out.force[0]));
         plant.advance(&out.torque, DT);
     }
@@ -756,11 +774,10 @@ fn finite_time_and_sliding_mode_laws_converge() {
         let mut p = UmcParams::new(1, 1);
         p.law = law;
         p.k = vec![k];
-        let mut umc =
-            Umc::new(JointSpace { dof: 1 }, ConstantInertia::diagonal(&[0.5]), p).unwrap();
+        let umc = Umc::new(JointSpace { dof: 1 }, ConstantInertia::diagonal(&[0.5]), p).unwrap();
         let mut plant = PointMass::new(&[0.5], &[1e-3]);
         let log = run_point_mass(
-            &mut umc,
+            &umc,
             &mut plant,
             3000,
             DT,
@@ -779,10 +796,10 @@ fn finite_time_and_sliding_mode_laws_converge() {
 /// the axis approaches at the saturated-axis speed limit, without overshoot or runaway.
 #[test]
 fn reference_jump_is_approached_at_bounded_speed() {
-    let mut umc = joint_umc(&[0.5], 1.0, 5000.0);
+    let umc = joint_umc(&[0.5], 1.0, 5000.0);
     let mut plant = PointMass::new(&[0.5], &[0.0]);
     let log = run_point_mass(
-        &mut umc,
+        &umc,
         &mut plant,
         (1.0 / DT) as usize,
         DT,
@@ -813,11 +830,11 @@ fn reference_jump_is_approached_at_bounded_speed() {
 /// saturated-axis limit until it reaches the reference, which it then holds.
 #[test]
 fn loss_of_contact_does_not_lunge() {
-    let mut umc = joint_umc(&[0.5], 1.0, 5000.0);
+    let umc = joint_umc(&[0.5], 1.0, 5000.0);
     let mut plant = PointMass::new(&[0.5], &[0.0]);
     plant.walls.push(Wall::new(0, 0.01, 1.0));
     let log = run_point_mass(
-        &mut umc,
+        &umc,
         &mut plant,
         (1.2 / DT) as usize,
         DT,
@@ -858,10 +875,10 @@ fn loss_of_contact_does_not_lunge() {
 fn soft_start_approaches_in_position_mode() {
     let mut p = UmcParams::new(1, 1);
     p.torque_limit = vec![50.0];
-    let mut umc = Umc::new(JointSpace { dof: 1 }, ConstantInertia::diagonal(&[0.5]), p).unwrap();
+    let umc = Umc::new(JointSpace { dof: 1 }, ConstantInertia::diagonal(&[0.5]), p).unwrap();
     let mut plant = PointMass::new(&[0.5], &[-0.03]);
     let log = run_point_mass(
-        &mut umc,
+        &umc,
         &mut plant,
         (0.6 / DT) as usize,
         DT,
@@ -893,12 +910,15 @@ fn inertia_is_checked_at_construction_or_per_tick() {
     /// Positive definite only for q₀ > 0.
     struct OnlyPositive;
     impl NominalInertia for OnlyPositive {
-        fn inertia(&mut self, q: &[f64], a: &mut DMatrix<f64>) {
+        type Scratch = ();
+        fn new_scratch(&self) {}
+        fn inertia(&self, _: &mut (), q: &[f64], a: &mut DMatrix<f64>) {
             a.fill(0.0);
             a[(0, 0)] = q[0];
         }
     }
-    let mut umc = Umc::new(JointSpace { dof: 1 }, OnlyPositive, UmcParams::new(1, 1)).unwrap();
+    let umc = Umc::new(JointSpace { dof: 1 }, OnlyPositive, UmcParams::new(1, 1)).unwrap();
+    let mut state = umc.new_state();
     let mut out = umc.new_output();
     let input = |q: &'static [f64]| TickInput {
         q,
@@ -911,8 +931,11 @@ fn inertia_is_checked_at_construction_or_per_tick() {
         force: Some(&[0.0]),
         dt: DT,
     };
-    assert!(umc.step(&input(&[0.5]), &mut out).is_ok());
-    assert_eq!(umc.step(&input(&[-0.5]), &mut out), Err(TickError::Inertia));
+    assert!(umc.step(&mut state, &input(&[0.5]), &mut out).is_ok());
+    assert_eq!(
+        umc.step(&mut state, &input(&[-0.5]), &mut out),
+        Err(TickError::Inertia)
+    );
     assert!(out.torque[0].is_finite());
-    assert!(umc.step(&input(&[0.5]), &mut out).is_ok());
+    assert!(umc.step(&mut state, &input(&[0.5]), &mut out).is_ok());
 }

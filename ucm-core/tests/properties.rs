@@ -54,11 +54,14 @@ fn tick(len: usize) -> impl Strategy<Value = Tick> {
 struct Planar3;
 
 impl Kinematics for Planar3 {
+    type Scratch = ();
+    fn new_scratch(&self) {}
     fn dims(&self) -> KinematicsDims {
         KinematicsDims::vector(3, 2)
     }
     fn forward(
-        &mut self,
+        &self,
+        _: &mut (),
         q: &[f64],
         x: &mut [f64],
         j: &mut DMatrix<f64>,
@@ -107,7 +110,8 @@ proptest! {
         let mut p = UmcParams::paper_table1();
         p.torque_limit = vec![LIMIT; 2];
         p.torque_rate_limit = vec![RATE; 2];
-        let mut umc = Umc::new(JointSpace { dof: 2 }, ConstantInertia::diagonal(&[0.3, 0.4]), p).unwrap();
+        let umc = Umc::new(JointSpace { dof: 2 }, ConstantInertia::diagonal(&[0.3, 0.4]), p).unwrap();
+        let mut state = umc.new_state();
         let mut out = umc.new_output();
         let mut prev = vec![0.0; 2];
         for t in &ticks {
@@ -118,7 +122,7 @@ proptest! {
                 force: if t.with_force { Some(&v[13..15]) } else { None },
                 dt: t.dt,
             };
-            let _ = umc.step(&input, &mut out);
+            let _ = umc.step(&mut state, &input, &mut out);
             check_torque(&prev, &out.torque, t.dt)?;
             prev.copy_from_slice(&out.torque);
         }
@@ -130,8 +134,9 @@ proptest! {
         p.force_source = ForceSource::ReactionObserver { bandwidth: 2500.0 };
         p.torque_limit = vec![LIMIT; 3];
         p.torque_rate_limit = vec![RATE; 3];
-        let mut umc = Umc::new(Planar3, ConstantInertia::diagonal(&[0.3, 0.2, 0.05]), p).unwrap();
-        let mut sup = Supervisor::new(umc, SafetyLimits { contact_force_fault: 50.0, ..SafetyLimits::default() }).unwrap();
+        let umc = Umc::new(Planar3, ConstantInertia::diagonal(&[0.3, 0.2, 0.05]), p).unwrap();
+        let sup = Supervisor::new(umc, SafetyLimits { contact_force_fault: 50.0, ..SafetyLimits::default() }).unwrap();
+        let mut state = sup.new_state();
         let mut out = sup.controller().new_output();
         let mut prev = vec![0.0; 3];
         for (k, t) in ticks.iter().enumerate() {
@@ -142,15 +147,13 @@ proptest! {
                 force: if t.with_force { None } else { Some(&v[16..17]) },
                 dt: t.dt,
             };
-            let _ = sup.step(&input, &mut out);
+            let _ = sup.step(&mut state, &input, &mut out);
             check_torque(&prev, &out.torque, t.dt)?;
             prev.copy_from_slice(&out.torque);
             if k % 7 == 6 {
-                sup.resume();
+                state.resume();
             }
         }
-        umc = Umc::new(Planar3, ConstantInertia::diagonal(&[0.3, 0.2, 0.05]), UmcParams::new(3, 2)).unwrap();
-        let _ = umc;
     }
 
     #[test]

@@ -11,7 +11,9 @@ const DT: f64 = 200e-6;
 struct Pendulum;
 
 impl TorqueModel for Pendulum {
-    fn model_torque(&mut self, q: &[f64], _qd: &[f64], out: &mut [f64]) -> bool {
+    type Scratch = ();
+    fn new_scratch(&self) {}
+    fn model_torque(&self, _: &mut (), q: &[f64], _qd: &[f64], out: &mut [f64]) -> bool {
         out[0] = 9.81 * 0.5 * q[0].cos();
         true
     }
@@ -48,16 +50,17 @@ fn input<'a>(q: &'a [f64], qd: &'a [f64], f: &'a [f64], dt: f64) -> TickInput<'a
 #[test]
 fn watchdog_latches_on_repeated_and_stale_periods() {
     for dt in [0.0, -DT, 10.0 * DT, f64::NAN, 0.1 * DT] {
-        let mut sup = supervisor(SafetyLimits::default());
+        let sup = supervisor(SafetyLimits::default());
+        let mut st = sup.new_state();
         let mut out = sup.controller().new_output();
         for _ in 0..10 {
-            sup.step(&input(&[0.3], &[0.0], &[0.0], DT), &mut out)
+            sup.step(&mut st, &input(&[0.3], &[0.0], &[0.0], DT), &mut out)
                 .unwrap();
         }
-        let r = sup.step(&input(&[0.3], &[0.0], &[0.0], dt), &mut out);
+        let r = sup.step(&mut st, &input(&[0.3], &[0.0], &[0.0], dt), &mut out);
         assert!(matches!(r, Err(Fault::Period { .. })), "dt = {dt}: {r:?}");
         // Latched: good ticks still get the safe output until resume().
-        let r = sup.step(&input(&[0.3], &[0.2], &[0.0], DT), &mut out);
+        let r = sup.step(&mut st, &input(&[0.3], &[0.2], &[0.0], DT), &mut out);
         assert!(r.is_err());
         // Safe output: gravity compensation minus damping, A_n b q̇ = 0.25 · 20 · 0.2 = 1.
         let expected = 4.905 * 0.3f64.cos() - 1.0;
@@ -66,35 +69,37 @@ fn watchdog_latches_on_repeated_and_stale_periods() {
             "{}",
             out.torque[0]
         );
-        assert!(matches!(sup.resume(), Some(Fault::Period { .. })));
-        sup.step(&input(&[0.3], &[0.0], &[0.0], DT), &mut out)
+        assert!(matches!(st.resume(), Some(Fault::Period { .. })));
+        sup.step(&mut st, &input(&[0.3], &[0.0], &[0.0], DT), &mut out)
             .unwrap();
     }
     // ±20 % jitter and a dropped tick (2 × the period) are accepted.
-    let mut sup = supervisor(SafetyLimits::default());
+    let sup = supervisor(SafetyLimits::default());
+    let mut st = sup.new_state();
     let mut out = sup.controller().new_output();
     for dt in [0.8 * DT, 1.2 * DT, 2.0 * DT] {
-        sup.step(&input(&[0.3], &[0.0], &[0.0], dt), &mut out)
+        sup.step(&mut st, &input(&[0.3], &[0.0], &[0.0], dt), &mut out)
             .unwrap();
     }
 }
 
 #[test]
 fn force_references_are_capped_and_excess_force_faults() {
-    let mut sup = supervisor(SafetyLimits {
+    let sup = supervisor(SafetyLimits {
         force_reference_cap: 2.0,
         contact_force_fault: 8.0,
         ..SafetyLimits::default()
     });
+    let mut st = sup.new_state();
     let mut out = sup.controller().new_output();
     // Reference 1 m ahead: saturated at −ρ·min(F⁺, cap) = −0.06 · 2.
     let inp = TickInput {
         x_ref: &[1.0],
         ..input(&[0.0], &[0.0], &[0.0], DT)
     };
-    sup.step(&inp, &mut out).unwrap();
+    sup.step(&mut st, &inp, &mut out).unwrap();
     assert!((out.eta[0] + 0.12).abs() < 1e-15);
-    let r = sup.step(&input(&[0.0], &[0.0], &[9.0], DT), &mut out);
+    let r = sup.step(&mut st, &input(&[0.0], &[0.0], &[9.0], DT), &mut out);
     assert_eq!(
         r,
         Err(Fault::ContactForce {
@@ -112,13 +117,14 @@ fn free_motion_speed_faults() {
         f_neg: &[-50.0],
         ..input(&[0.0], qd, &[0.0], DT)
     };
-    let mut sup = supervisor(SafetyLimits {
+    let sup = supervisor(SafetyLimits {
         free_speed_fault: 0.5,
         ..SafetyLimits::default()
     });
+    let mut st = sup.new_state();
     let mut out = sup.controller().new_output();
-    assert!(sup.step(&wide(&[0.4]), &mut out).is_ok());
-    let r = sup.step(&wide(&[-0.6]), &mut out);
+    assert!(sup.step(&mut st, &wide(&[0.4]), &mut out).is_ok());
+    let r = sup.step(&mut st, &wide(&[-0.6]), &mut out);
     assert_eq!(
         r,
         Err(Fault::Speed {
@@ -127,19 +133,21 @@ fn free_motion_speed_faults() {
         })
     );
     // In force mode the speed check does not apply (the axis is pushing).
-    let mut sup = supervisor(SafetyLimits {
+    let sup = supervisor(SafetyLimits {
         free_speed_fault: 0.5,
         ..SafetyLimits::default()
     });
-    let r = sup.step(&input(&[0.0], &[-0.6], &[0.0], DT), &mut out);
+    let mut st = sup.new_state();
+    let r = sup.step(&mut st, &input(&[0.0], &[-0.6], &[0.0], DT), &mut out);
     assert!(r.is_ok() && out.mode[0].is_force());
 }
 
 #[test]
 fn bad_input_latches_and_the_safe_torque_is_finite() {
-    let mut sup = supervisor(SafetyLimits::default());
+    let sup = supervisor(SafetyLimits::default());
+    let mut st = sup.new_state();
     let mut out = sup.controller().new_output();
-    let r = sup.step(&input(&[f64::NAN], &[0.0], &[0.0], DT), &mut out);
+    let r = sup.step(&mut st, &input(&[f64::NAN], &[0.0], &[0.0], DT), &mut out);
     assert!(matches!(r, Err(Fault::Tick(_))));
     assert!(out.torque[0].is_finite() && out.torque[0].abs() <= 10.0);
 }

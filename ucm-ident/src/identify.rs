@@ -926,13 +926,14 @@ pub fn identify_chain(
         fit,
     );
     // Smallest eigenvalue of the identified A(q) over (a subset of) the samples.
-    let mut dynm = model.dynamics()?;
+    let dynm = model.dynamics()?;
+    let mut scratch = ucm_core::NominalInertia::new_scratch(&dynm);
     let mut a = DMatrix::zeros(n, n);
     let mut min_eig = f64::MAX;
     let step = (len / 200).max(1);
     for k in (0..len).step_by(step) {
         let (q, _, _) = samples.state(k);
-        ucm_core::NominalInertia::inertia(&mut dynm, q, &mut a);
+        ucm_core::NominalInertia::inertia(&dynm, &mut scratch, q, &mut a);
         let e = a.clone().symmetric_eigenvalues().min();
         min_eig = min_eig.min(e);
     }

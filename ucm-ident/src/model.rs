@@ -571,8 +571,9 @@ impl IdentifiedDynamics {
     }
 }
 
-impl NominalInertia for IdentifiedDynamics {
-    fn inertia(&mut self, q: &[f64], a_n: &mut DMatrix<f64>) {
+impl IdentifiedDynamics {
+    /// `A_n(q)`, evaluated in the model's own buffers.
+    fn eval_inertia(&mut self, q: &[f64], a_n: &mut DMatrix<f64>) {
         match &mut self.kind {
             Runtime::Constant { matrix } => a_n.copy_from(matrix),
             Runtime::Chain {
@@ -589,14 +590,8 @@ impl NominalInertia for IdentifiedDynamics {
         }
     }
 
-    fn is_constant(&self) -> bool {
-        matches!(self.kind, Runtime::Constant { .. })
-    }
-}
-
-impl TorqueModel for IdentifiedDynamics {
     /// Friction and offset; for a chain also `b(q, q̇) + g(q)` (the model at `q̈ = 0`).
-    fn model_torque(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) -> bool {
+    fn eval_model_torque(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
         self.friction_torque(qd, out);
         if let Runtime::Chain {
             regressor,
@@ -611,6 +606,43 @@ impl TorqueModel for IdentifiedDynamics {
                 *o += b;
             }
         }
+    }
+}
+
+impl NominalInertia for IdentifiedDynamics {
+    /// The regressor and its buffers the (mutating) evaluation runs on: a copy made at set-up.
+    type Scratch = IdentifiedDynamics;
+
+    fn new_scratch(&self) -> IdentifiedDynamics {
+        self.clone()
+    }
+
+    fn inertia(&self, scratch: &mut IdentifiedDynamics, q: &[f64], a_n: &mut DMatrix<f64>) {
+        scratch.eval_inertia(q, a_n);
+    }
+
+    fn is_constant(&self) -> bool {
+        matches!(self.kind, Runtime::Constant { .. })
+    }
+}
+
+impl TorqueModel for IdentifiedDynamics {
+    /// As for [`NominalInertia`]: a copy made at set-up.
+    type Scratch = IdentifiedDynamics;
+
+    fn new_scratch(&self) -> IdentifiedDynamics {
+        self.clone()
+    }
+
+    /// Friction and offset; for a chain also `b(q, q̇) + g(q)` (the model at `q̈ = 0`).
+    fn model_torque(
+        &self,
+        scratch: &mut IdentifiedDynamics,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) -> bool {
+        scratch.eval_model_torque(q, qd, out);
         true
     }
 }

@@ -536,8 +536,16 @@ fn cholesky_solve(a: &mut DMatrix<f64>, b: &mut [f64], y: &mut [f64]) -> Result<
 pub struct ModelInertia(pub ChainDynamics);
 
 impl NominalInertia for ModelInertia {
-    fn inertia(&mut self, q: &[f64], a_n: &mut DMatrix<f64>) {
-        self.0.mass_matrix(q, a_n);
+    /// The dynamics the (mutating) recursive algorithm runs on: a copy of the model made at
+    /// set-up.
+    type Scratch = ChainDynamics;
+
+    fn new_scratch(&self) -> ChainDynamics {
+        self.0.clone()
+    }
+
+    fn inertia(&self, scratch: &mut ChainDynamics, q: &[f64], a_n: &mut DMatrix<f64>) {
+        scratch.mass_matrix(q, a_n);
     }
 }
 
@@ -565,10 +573,18 @@ impl ModelTorque {
 }
 
 impl TorqueModel for ModelTorque {
-    fn model_torque(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) -> bool {
-        self.dynamics.bias(q, qd, out);
-        self.dynamics.friction_torque(qd, &mut self.friction);
-        for (o, f) in out.iter_mut().zip(&self.friction) {
+    /// The dynamics and friction buffer the (mutating) evaluation runs on: a copy made at
+    /// set-up.
+    type Scratch = ModelTorque;
+
+    fn new_scratch(&self) -> ModelTorque {
+        self.clone()
+    }
+
+    fn model_torque(&self, s: &mut ModelTorque, q: &[f64], qd: &[f64], out: &mut [f64]) -> bool {
+        s.dynamics.bias(q, qd, out);
+        s.dynamics.friction_torque(qd, &mut s.friction);
+        for (o, f) in out.iter_mut().zip(&s.friction) {
             *o += f;
         }
         true

@@ -25,7 +25,7 @@ pub use model::{
     MAX_URDF_BYTES, MAX_XML_DEPTH, Mimic, UrdfModel, Warning,
 };
 pub use pantograph::{Pantograph, Singularity};
-pub use task::{Axes, Axis, Pose6, Position3};
+pub use task::{Axes, Axis, Pose6, Position3, TaskScratch};
 
 /// `docs/bring-your-own-robot.md`, compiled and run as a doctest so that its code cannot
 /// drift.

@@ -271,12 +271,17 @@ impl Pantograph {
 }
 
 impl Kinematics for Pantograph {
+    type Scratch = ();
+
     fn dims(&self) -> KinematicsDims {
         KinematicsDims::vector(2, 2)
     }
 
+    fn new_scratch(&self) {}
+
     fn forward(
-        &mut self,
+        &self,
+        _scratch: &mut (),
         q: &[f64],
         x: &mut [f64],
         jacobian: &mut DMatrix<f64>,

@@ -32,18 +32,32 @@ impl Axis {
     }
 }
 
+/// The [`Kinematics::Scratch`] of the chain tasks ([`Position3`], [`Pose6`], [`Axes`]): the
+/// full `6 × n` Jacobian the task's rows are picked from. One type for the three, so that a
+/// task chosen at run time can be boxed as `Box<dyn Kinematics<Scratch = TaskScratch>>`.
+#[derive(Clone, Debug)]
+pub struct TaskScratch {
+    full: DMatrix<f64>,
+}
+
+impl TaskScratch {
+    fn new(dof: usize) -> Self {
+        Self {
+            full: DMatrix::zeros(6, dof),
+        }
+    }
+}
+
 /// The tool position in the base frame: `x = p` (m), `m = 3`, `J = J_v`.
 #[derive(Clone, Debug)]
 pub struct Position3 {
     chain: SerialChain,
-    full: DMatrix<f64>,
 }
 
 impl Position3 {
     /// The task on `chain` (its tool frame, [`SerialChain::set_tool`], is the tool point).
     pub fn new(chain: SerialChain) -> Self {
-        let full = DMatrix::zeros(6, chain.dof());
-        Self { chain, full }
+        Self { chain }
     }
 
     /// The chain.
@@ -53,19 +67,26 @@ impl Position3 {
 }
 
 impl Kinematics for Position3 {
+    type Scratch = TaskScratch;
+
     fn dims(&self) -> KinematicsDims {
         KinematicsDims::vector(self.chain.dof(), 3)
     }
 
+    fn new_scratch(&self) -> TaskScratch {
+        TaskScratch::new(self.chain.dof())
+    }
+
     fn forward(
-        &mut self,
+        &self,
+        scratch: &mut TaskScratch,
         q: &[f64],
         x: &mut [f64],
         jacobian: &mut DMatrix<f64>,
     ) -> Result<(), KinematicsFault> {
-        let f = self.chain.forward(q, &mut self.full);
+        let f = self.chain.forward(q, &mut scratch.full);
         x[..3].copy_from_slice(f.translation.vector.as_slice());
-        jacobian.copy_from(&self.full.rows(0, 3));
+        jacobian.copy_from(&scratch.full.rows(0, 3));
         Ok(())
     }
 }
@@ -129,6 +150,9 @@ pub(crate) fn rotation_error(qx: &[f64], qr: &[f64]) -> Vector3<f64> {
 }
 
 impl Kinematics for Pose6 {
+    /// Unused (the task is the full Jacobian), shared with the other chain tasks.
+    type Scratch = TaskScratch;
+
     fn dims(&self) -> KinematicsDims {
         KinematicsDims {
             dof: self.chain.dof(),
@@ -137,8 +161,13 @@ impl Kinematics for Pose6 {
         }
     }
 
+    fn new_scratch(&self) -> TaskScratch {
+        TaskScratch::new(0)
+    }
+
     fn forward(
-        &mut self,
+        &self,
+        _scratch: &mut TaskScratch,
         q: &[f64],
         x: &mut [f64],
         jacobian: &mut DMatrix<f64>,
@@ -168,7 +197,6 @@ pub struct Axes {
     chain: SerialChain,
     rows: Vec<usize>,
     pose_coords: bool,
-    full: DMatrix<f64>,
 }
 
 impl Axes {
@@ -184,12 +212,10 @@ impl Axes {
             }
         }
         let pose_coords = rows.iter().any(|&r| r >= 3);
-        let full = DMatrix::zeros(6, chain.dof());
         Ok(Self {
             chain,
             rows,
             pose_coords,
-            full,
         })
     }
 
@@ -200,6 +226,12 @@ impl Axes {
 }
 
 impl Kinematics for Axes {
+    type Scratch = TaskScratch;
+
+    fn new_scratch(&self) -> TaskScratch {
+        TaskScratch::new(self.chain.dof())
+    }
+
     fn dims(&self) -> KinematicsDims {
         KinematicsDims {
             dof: self.chain.dof(),
@@ -209,12 +241,13 @@ impl Kinematics for Axes {
     }
 
     fn forward(
-        &mut self,
+        &self,
+        scratch: &mut TaskScratch,
         q: &[f64],
         x: &mut [f64],
         jacobian: &mut DMatrix<f64>,
     ) -> Result<(), KinematicsFault> {
-        let f = self.chain.forward(q, &mut self.full);
+        let f = self.chain.forward(q, &mut scratch.full);
         if self.pose_coords {
             write_pose(&f, x);
         } else {
@@ -223,8 +256,8 @@ impl Kinematics for Axes {
             }
         }
         for (k, &r) in self.rows.iter().enumerate() {
-            for c in 0..self.full.ncols() {
-                jacobian[(k, c)] = self.full[(r, c)];
+            for c in 0..scratch.full.ncols() {
+                jacobian[(k, c)] = scratch.full[(r, c)];
             }
         }
         Ok(())

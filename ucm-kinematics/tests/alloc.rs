@@ -1,66 +1,21 @@
 //! FK + Jacobian, the tasks, `A(q)`, bias, gravity and forward dynamics allocate nothing:
 //! a counting global allocator over 10 000 calls of each.
-#![allow(unsafe_code)]
 
 mod common;
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use nalgebra::DMatrix;
 use ucm_core::Kinematics;
 use ucm_kinematics::{Axes, Axis, ChainDynamics, Pantograph, Pose6, Position3, SerialChain};
 
-struct Counting;
-
-static BYTES: AtomicUsize = AtomicUsize::new(0);
-static CALLS: AtomicUsize = AtomicUsize::new(0);
-thread_local! {
-    /// Counting is on for this thread only: the test harness's own threads may allocate
-    /// at any time.
-    static ACTIVE: Cell<bool> = const { Cell::new(false) };
-}
-
-fn active() -> bool {
-    ACTIVE.try_with(Cell::get).unwrap_or(false)
-}
-
-// SAFETY: forwards every call to `System`, only counting.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if active() {
-            BYTES.fetch_add(layout.size(), Ordering::Relaxed);
-            CALLS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: same contract as ours.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as ours.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if active() {
-            BYTES.fetch_add(new_size, Ordering::Relaxed);
-            CALLS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: same contract as ours.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static ALLOC: ucm_testkit::CountingAlloc = ucm_testkit::CountingAlloc;
 
-/// Bytes and allocation calls made by `f` on this thread.
-fn allocated(mut f: impl FnMut()) -> (usize, usize) {
-    BYTES.store(0, Ordering::SeqCst);
-    CALLS.store(0, Ordering::SeqCst);
-    ACTIVE.with(|a| a.set(true));
-    f();
-    ACTIVE.with(|a| a.set(false));
-    (BYTES.load(Ordering::SeqCst), CALLS.load(Ordering::SeqCst))
+/// Bytes and allocation calls made by `f` on this thread (the shared counter of
+/// `ucm-testkit` counts only on the measuring thread: the test harness's own threads may
+/// allocate at any time).
+fn allocated(f: impl FnOnce()) -> (usize, usize) {
+    let ((), a) = ucm_testkit::measure(f);
+    (a.bytes, a.calls)
 }
 
 #[test]
@@ -69,10 +24,15 @@ fn hot_paths_allocate_nothing() {
     let chain = SerialChain::new(&model, "panda_link0", "panda_hand_tcp").unwrap();
     let sub = SerialChain::new(&model, "panda_link2", "panda_link6").unwrap();
     let mut dynamics = ChainDynamics::new(&model, &chain).unwrap();
-    let mut pose = Pose6::new(chain.clone());
-    let mut panto = Pantograph::default();
-    let mut position = Position3::new(chain.clone());
-    let mut axes = Axes::new(chain.clone(), &[Axis::Z, Axis::Rx, Axis::X]).unwrap();
+    let pose = Pose6::new(chain.clone());
+    let panto = Pantograph::default();
+    let position = Position3::new(chain.clone());
+    let axes = Axes::new(chain.clone(), &[Axis::Z, Axis::Rx, Axis::X]).unwrap();
+    let (mut s_pose, mut s_position, mut s_axes) = (
+        pose.new_scratch(),
+        position.new_scratch(),
+        axes.new_scratch(),
+    );
     let mut j3 = DMatrix::zeros(3, 7);
     let mut x3 = [0.0; 7];
     let mut jac = DMatrix::zeros(6, 7);
@@ -89,16 +49,20 @@ fn hot_paths_allocate_nothing() {
             let qd = [0.1, -0.2, 0.3, 0.1, 0.0, -0.1, 0.2];
             sink += chain.forward(&q, &mut jac).translation.x;
             sink += sub.forward(&q[2..6], &mut jsub).translation.y;
-            pose.forward(&q, &mut x, &mut jac).unwrap();
+            pose.forward(&mut s_pose, &q, &mut x, &mut jac).unwrap();
             pose.task_error(&x, &x, &mut e);
-            position.forward(&q, &mut x3[..3], &mut j3).unwrap();
-            axes.forward(&q, &mut x3, &mut j3).unwrap();
+            position
+                .forward(&mut s_position, &q, &mut x3[..3], &mut j3)
+                .unwrap();
+            axes.forward(&mut s_axes, &q, &mut x3, &mut j3).unwrap();
             axes.task_error(&x3, &x, &mut e[..3]);
             dynamics.mass_matrix(&q, &mut a);
             dynamics.bias(&q, &qd, &mut out);
             dynamics.gravity_torque(&q, &mut out);
             dynamics.forward_dynamics(&q, &qd, &out, &mut qdd).unwrap();
-            panto.forward(&[2.0 + t, 1.0], &mut xp, &mut jp).unwrap();
+            panto
+                .forward(&mut (), &[2.0 + t, 1.0], &mut xp, &mut jp)
+                .unwrap();
             sink += a[(0, 0)] + out[0] + qdd[0] + xp[0] + e[0];
         }
     });

@@ -306,10 +306,10 @@ fn torque_model_adds_urdf_friction() {
     let dynamics = ChainDynamics::new(&model, &chain).unwrap();
     assert_eq!(dynamics.joint_dynamics()[0].damping, 0.5);
     let mut d2 = dynamics.clone();
-    let mut tm = ucm_kinematics::ModelTorque::new(dynamics);
+    let tm = ucm_kinematics::ModelTorque::new(dynamics);
     let (q, qd) = ([0.1, 0.0, 0.2], [2.0, 0.0, 0.0]);
     let mut out = [0.0; 3];
-    assert!(tm.model_torque(&q, &qd, &mut out));
+    assert!(tm.model_torque(&mut TorqueModel::new_scratch(&tm), &q, &qd, &mut out));
     let mut bias = [0.0; 3];
     d2.bias(&q, &qd, &mut bias);
     assert!((out[0] - bias[0] - (0.5 * 2.0 + 0.2)).abs() < 1e-12);
@@ -321,10 +321,14 @@ fn nominal_inertia_is_the_mass_matrix() {
     use ucm_core::NominalInertia;
     let (model, chain) = mixed();
     let mut dynamics = ChainDynamics::new(&model, &chain).unwrap();
-    let mut ni = ucm_kinematics::ModelInertia(dynamics.clone());
+    let ni = ucm_kinematics::ModelInertia(dynamics.clone());
     assert!(!ni.is_constant());
     let (mut a, mut b) = (DMatrix::zeros(3, 3), DMatrix::zeros(3, 3));
-    ni.inertia(&[0.1, 0.2, 0.3], &mut a);
+    ni.inertia(
+        &mut NominalInertia::new_scratch(&ni),
+        &[0.1, 0.2, 0.3],
+        &mut a,
+    );
     dynamics.mass_matrix(&[0.1, 0.2, 0.3], &mut b);
     assert_eq!(a, b);
 }
@@ -334,7 +338,7 @@ fn nominal_inertia_is_the_mass_matrix() {
 fn pose_task_error_is_consistent_with_the_jacobian() {
     let model = robot("panda");
     let chain = SerialChain::new(&model, "panda_link0", "panda_hand_tcp").unwrap();
-    let mut task = Pose6::new(chain);
+    let task = Pose6::new(chain);
     let dims = task.dims();
     assert_eq!((dims.dof, dims.task, dims.coords), (7, 6, 7));
     let mut rng = Rng::new(12);
@@ -345,14 +349,26 @@ fn pose_task_error_is_consistent_with_the_jacobian() {
     let mut e = vec![0.0; 6];
     for _ in 0..20 {
         let q = random_q(task.chain(), &mut rng);
-        task.forward(&q, &mut x, &mut jac).unwrap();
+        task.forward(
+            &mut ucm_core::Kinematics::new_scratch(&task),
+            &q,
+            &mut x,
+            &mut jac,
+        )
+        .unwrap();
         let quat_norm = (x[3] * x[3] + x[4] * x[4] + x[5] * x[5] + x[6] * x[6]).sqrt();
         assert!((quat_norm - 1.0).abs() < 1e-12 && x[6] >= 0.0);
         task.task_error(&x, &x, &mut e);
         assert!(e.iter().all(|v| v.abs() < 1e-12));
         let dq: Vec<f64> = (0..7).map(|_| rng.uniform(-1e-6, 1e-6)).collect();
         let q2: Vec<f64> = q.iter().zip(&dq).map(|(a, b)| a + b).collect();
-        task.forward(&q2, &mut x2, &mut j2).unwrap();
+        task.forward(
+            &mut ucm_core::Kinematics::new_scratch(&task),
+            &q2,
+            &mut x2,
+            &mut j2,
+        )
+        .unwrap();
         task.task_error(&x2, &x, &mut e);
         let pred = &jac * nalgebra::DVector::from_column_slice(&dq);
         for k in 0..6 {
@@ -382,24 +398,42 @@ fn position_and_axes_tasks_select_rows() {
     let mut full = DMatrix::zeros(6, 2);
     let q = [0.4, -0.9];
     let pose = chain.forward(&q, &mut full);
-    let mut p3 = Position3::new(chain.clone());
+    let p3 = Position3::new(chain.clone());
     let (mut x, mut j) = (vec![0.0; 3], DMatrix::zeros(3, 2));
-    p3.forward(&q, &mut x, &mut j).unwrap();
+    p3.forward(
+        &mut ucm_core::Kinematics::new_scratch(&p3),
+        &q,
+        &mut x,
+        &mut j,
+    )
+    .unwrap();
     assert_eq!(x.as_slice(), pose.translation.vector.as_slice());
     assert_eq!(j, full.rows(0, 3));
 
-    let mut xy = Axes::new(chain.clone(), &[Axis::X, Axis::Y]).unwrap();
+    let xy = Axes::new(chain.clone(), &[Axis::X, Axis::Y]).unwrap();
     assert_eq!(xy.dims(), ucm_core::KinematicsDims::vector(2, 2));
     let (mut x, mut j) = (vec![0.0; 2], DMatrix::zeros(2, 2));
-    xy.forward(&q, &mut x, &mut j).unwrap();
+    xy.forward(
+        &mut ucm_core::Kinematics::new_scratch(&xy),
+        &q,
+        &mut x,
+        &mut j,
+    )
+    .unwrap();
     assert_eq!(x, [pose.translation.x, pose.translation.y]);
     assert_eq!(j, full.rows(0, 2));
 
-    let mut xrz = Axes::new(chain.clone(), &[Axis::Rz, Axis::X]).unwrap();
+    let xrz = Axes::new(chain.clone(), &[Axis::Rz, Axis::X]).unwrap();
     let dims = xrz.dims();
     assert_eq!((dims.task, dims.coords), (2, 7));
     let (mut x, mut j) = (vec![0.0; 7], DMatrix::zeros(2, 2));
-    xrz.forward(&q, &mut x, &mut j).unwrap();
+    xrz.forward(
+        &mut ucm_core::Kinematics::new_scratch(&xrz),
+        &q,
+        &mut x,
+        &mut j,
+    )
+    .unwrap();
     assert_eq!(j.row(0), full.row(5));
     assert_eq!(j.row(1), full.row(0));
     let mut e = [0.0; 2];
@@ -482,9 +516,9 @@ mod no_panic {
             let chain = SerialChain::new(&model, "panda_link0", "panda_link8").unwrap();
             let mut jac = DMatrix::zeros(6, 7);
             let _ = chain.forward(&q, &mut jac);
-            let mut pose = Pose6::new(chain.clone());
+            let pose = Pose6::new(chain.clone());
             let mut x = [0.0; 7];
-            let _ = pose.forward(&q, &mut x, &mut jac);
+            let _ = pose.forward(&mut ucm_core::Kinematics::new_scratch(&pose), &q, &mut x, &mut jac);
             let mut e = [0.0; 6];
             pose.task_error(&x, &[f64::NAN; 7], &mut e);
             pose.task_error(&[0.0; 7], &[0.0; 7], &mut e);

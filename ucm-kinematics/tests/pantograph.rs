@@ -78,7 +78,7 @@ fn infeasible_targets_give_typed_errors() {
 
 #[test]
 fn unassemblable_configurations_are_faults() {
-    let mut p = Pantograph::default();
+    let p = Pantograph::default();
     // The paper's geometry always assembles for |E2 - E1| (at most h + 2 l1 = 0.39 < 2 l2);
     // with l2 = 0.1, elbows pointing apart are 0.39 > 2 l2 apart.
     let short = Pantograph::new(0.09, 0.15, 0.1).unwrap();
@@ -99,7 +99,7 @@ fn unassemblable_configurations_are_faults() {
     let mut x = [0.0; 2];
     let mut j = DMatrix::zeros(2, 2);
     assert_eq!(
-        p.forward(&[a, std::f64::consts::PI - a], &mut x, &mut j),
+        p.forward(&mut (), &[a, std::f64::consts::PI - a], &mut x, &mut j),
         Err(KinematicsFault::NotAssemblable(FAULT_ELBOWS_COINCIDE))
     );
     assert!(matches!(
@@ -124,7 +124,7 @@ fn fd<const N: usize>(f: impl Fn([f64; 2]) -> [f64; N], q: [f64; 2], h: f64) -> 
 
 #[test]
 fn jacobians_match_finite_differences() {
-    let mut p = Pantograph::default();
+    let p = Pantograph::default();
     let mut rng = Rng::new(2);
     let (mut worst_j, mut worst_p): (f64, f64) = (0.0, 0.0);
     let mut x = [0.0; 2];
@@ -132,7 +132,7 @@ fn jacobians_match_finite_differences() {
     for t in workspace_points(&mut rng, 200) {
         let q = p.inverse(t).unwrap();
         let j: Matrix2<f64> = p.jacobian(q).unwrap();
-        p.forward(&q, &mut x, &mut jd).unwrap();
+        p.forward(&mut (), &q, &mut x, &mut jd).unwrap();
         let jfd = fd(
             |q| {
                 let v = p.position(q).unwrap();

@@ -15,7 +15,8 @@
 use ucm_core::nalgebra::DMatrix;
 use ucm_core::{Kinematics, Umc, UmcParams};
 use ucm_kinematics::{
-    Axes, Axis, ChainDynamics, Frame, ModelInertia, ModelTorque, Pose6, SerialChain, UrdfModel,
+    Axes, Axis, ChainDynamics, Frame, ModelInertia, ModelTorque, Pose6, SerialChain, TaskScratch,
+    UrdfModel,
 };
 
 use crate::environment::{ContactParams, Obstacle, Shape};
@@ -368,7 +369,8 @@ impl Default for ArmOptions {
     }
 }
 
-type ArmUmc = Umc<Box<dyn Kinematics>, ModelInertia, ModelTorque>;
+type ArmKinematics = Box<dyn Kinematics<Scratch = TaskScratch>>;
+type ArmUmc = Umc<ArmKinematics, ModelInertia, ModelTorque>;
 
 fn tool_frame(z: f64) -> Frame {
     let mut f = Frame::identity();
@@ -377,7 +379,7 @@ fn tool_frame(z: f64) -> Frame {
 }
 
 /// The task kinematics of a scenario on its chain.
-fn task_kinematics(s: &ArmScenario, chain: &SerialChain) -> Result<Box<dyn Kinematics>, ArmError> {
+fn task_kinematics(s: &ArmScenario, chain: &SerialChain) -> Result<ArmKinematics, ArmError> {
     Ok(match s.task {
         ArmTask::PlanarXY => Box::new(Axes::new(chain.clone(), &[Axis::X, Axis::Y])?),
         ArmTask::Pose => Box::new(Pose6::new(chain.clone())),
@@ -389,6 +391,7 @@ fn task_kinematics(s: &ArmScenario, chain: &SerialChain) -> Result<Box<dyn Kinem
 /// model, the posture task at the scenario's initial configuration.
 pub struct ArmUmcController {
     umc: ArmUmc,
+    state: ucm_core::UmcState<ArmKinematics, ModelInertia, ModelTorque>,
     out: ucm_core::TickOutput,
 }
 
@@ -407,7 +410,8 @@ impl ArmUmcController {
         params.null_space.posture = Some(s.q0.clone());
         let umc = Umc::with_model(kin, nominal, torque_model, params)?;
         let out = umc.new_output();
-        Ok(Self { umc, out })
+        let state = umc.new_state();
+        Ok(Self { umc, state, out })
     }
 
     /// The last tick's full diagnostics.
@@ -426,7 +430,7 @@ impl crate::sim::TaskController for ArmUmcController {
         obs: &crate::sim::Observation<'_>,
         torque: &mut [f64],
     ) -> crate::sim::StepInfo {
-        crate::sim::umc_step(&mut self.umc, &mut self.out, obs, torque)
+        crate::sim::umc_step(&self.umc, &mut self.state, &mut self.out, obs, torque)
     }
 }
 
@@ -455,14 +459,15 @@ pub fn run_arm_with(
     chain.set_tool(tool_frame(s.tool_z));
     let n = chain.dof();
     let mut plant = ChainDynamics::new(&model, &chain)?;
-    let mut probe = task_kinematics(s, &chain)?;
+    let probe = task_kinematics(s, &chain)?;
+    let mut probe_scratch = probe.new_scratch();
     let dims = probe.dims();
     let m = dims.task;
     let params = (s.params)(n, m);
     let (dt, torque_limit) = (params.dt, params.torque_limit);
     let mut x0 = vec![0.0; dims.coords];
     let mut jac_task = DMatrix::zeros(m, n);
-    let _ = probe.forward(&s.q0, &mut x0, &mut jac_task);
+    let _ = probe.forward(&mut probe_scratch, &s.q0, &mut x0, &mut jac_task);
     let mut jac6 = DMatrix::zeros(6, n);
     let p0 = chain.forward(&s.q0, &mut jac6).translation.vector;
     let obstacle = (s.obstacle)([p0.x, p0.y, p0.z]);
@@ -528,7 +533,10 @@ pub fn run_arm_with(
         };
         let info = ctrl.step(&obs, &mut tau);
         crate::sensors::saturate(&mut tau, &torque_limit);
-        if probe.forward(&q_meas, &mut x_meas, &mut jac_task).is_ok() {
+        if probe
+            .forward(&mut probe_scratch, &q_meas, &mut x_meas, &mut jac_task)
+            .is_ok()
+        {
             probe.task_error(&x_meas, &r.x, &mut e);
         }
         let mut touching = false;

@@ -21,8 +21,9 @@
 //!
 //! # The common inner loop
 //!
-//! All but the impedance controller command a task acceleration `a` and resolve it like the
-//! UMC: $\ddot q_{des} = J^\#_A a + N \ddot q_{ns}$ with the dynamically consistent
+//! All but the impedance controller command a task acceleration `a` and resolve it with the
+//! UMC's own stages (`ucm_core::stages`: the DOB, the velocity-consistent torque filter, the
+//! dynamically consistent resolution with its null space, the input (4)): $\ddot q_{des} = J^\#_A a + N \ddot q_{ns}$ with the dynamically consistent
 //! pseudo-inverse $J^\#_A = A^{-1}J^T(JA^{-1}J^T + \lambda^2 I)^{-1}$, the posture task
 //! $\ddot q_{ns} = k_{ns}(q_0 - q) - d_{ns}\dot q$ in its null space $N = I - J^\#_A J$, and
 //! $\tau = A \ddot q_{des} + \hat T_{dis}$ with the UMC's velocity-consistent DOB
@@ -44,8 +45,8 @@
 //! pantograph 0 allocations per tick after the first; on the Panda (`Pose6` + `ChainDynamics`
 //! models behind the traits) 1 per tick, outside this module (not located).
 
-use ucm_core::linalg::{cholesky_in_place, cholesky_solve_in_place, mat_tr_vec, mat_vec};
 use ucm_core::nalgebra::DMatrix;
+use ucm_core::stages::{self, InertiaFactor};
 use ucm_core::{Kinematics, NominalInertia, TorqueModel};
 
 use crate::sim::{MAX_AXES, Observation, StepInfo, TaskController};
@@ -244,10 +245,13 @@ impl BaselineParams {
 /// A baseline controller on kinematics `K`, with nominal inertia `I` and torque model `T`
 /// (gravity, Coriolis, friction: used to seed the DOB and as the impedance controller's
 /// compensation).
-pub struct Baseline<K, I, T> {
+pub struct Baseline<K: Kinematics, I: NominalInertia, T: TorqueModel> {
     kin: K,
     inertia: I,
     model: T,
+    kin_scratch: K::Scratch,
+    inertia_scratch: I::Scratch,
+    model_scratch: T::Scratch,
     p: BaselineParams,
     name: String,
     n: usize,
@@ -256,7 +260,7 @@ pub struct Baseline<K, I, T> {
     x: Vec<f64>,
     e: Vec<f64>,
     jac: DMatrix<f64>,
-    a_n: DMatrix<f64>,
+    a_n: InertiaFactor,
     h: Vec<f64>,
     t_dis: Vec<f64>,
     qd_prev: Vec<f64>,
@@ -298,6 +302,9 @@ impl<K: Kinematics, I: NominalInertia, T: TorqueModel> Baseline<K, I, T> {
             assert_eq!(len, want, "BaselineParams::{what} has the wrong length");
         }
         Self {
+            kin_scratch: kin.new_scratch(),
+            inertia_scratch: inertia.new_scratch(),
+            model_scratch: model.new_scratch(),
             kin,
             inertia,
             model,
@@ -313,7 +320,7 @@ impl<K: Kinematics, I: NominalInertia, T: TorqueModel> Baseline<K, I, T> {
             x: vec![0.0; d.coords],
             e: vec![0.0; m],
             jac: DMatrix::zeros(m, n),
-            a_n: DMatrix::zeros(n, n),
+            a_n: InertiaFactor::new(n),
             h: vec![0.0; n],
             t_dis: vec![0.0; n],
             qd_prev: vec![0.0; n],
@@ -392,35 +399,39 @@ impl<K: Kinematics, I: NominalInertia, T: TorqueModel> TaskController for Baseli
             axes: m.min(MAX_AXES),
             ..StepInfo::default()
         };
-        if self.kin.forward(obs.q, &mut self.x, &mut self.jac).is_err() {
+        let lam2 = self.p.singularity_damping * self.p.singularity_damping;
+        let w = &mut self.w;
+        let kinematics = self
+            .kin
+            .forward(&mut self.kin_scratch, obs.q, &mut self.x, &mut self.jac);
+        let resolvable = kinematics.is_ok() && {
+            self.inertia
+                .inertia(&mut self.inertia_scratch, obs.q, self.a_n.matrix_mut());
+            // Y = A⁻¹Jᵀ and the factor of JA⁻¹Jᵀ + λ²I.
+            self.a_n.factor()
+                && stages::consistent_inverse(
+                    &self.jac,
+                    &self.a_n,
+                    lam2,
+                    &mut w.ainv_jt,
+                    &mut w.jaj,
+                    &mut w.tmp_n,
+                )
+                .is_ok()
+        };
+        if !resolvable {
             info.fault = true;
             torque.copy_from_slice(&self.t_dis);
             return info;
         }
         self.kin.task_error(&self.x, obs.x_ref, &mut self.e);
-        self.inertia.inertia(obs.q, &mut self.a_n);
-        if !self.model.model_torque(obs.q, obs.qd, &mut self.h) {
+        if !self
+            .model
+            .model_torque(&mut self.model_scratch, obs.q, obs.qd, &mut self.h)
+        {
             self.h.fill(0.0);
         }
-        let w = &mut self.w;
-        mat_vec(&self.jac, obs.qd, &mut w.xd);
-        // A⁻¹Jᵀ (column by column through the Cholesky factor of A), JA⁻¹Jᵀ + λ²I, factored.
-        w.a_chol.copy_from(&self.a_n);
-        if !cholesky_in_place(&mut w.a_chol) {
-            w.a_chol.fill_with_identity();
-        }
-        self.jac.transpose_to(&mut w.ainv_jt);
-        for c in 0..m {
-            cholesky_solve_in_place(&w.a_chol, w.ainv_jt.column_mut(c).as_mut_slice());
-        }
-        w.jaj.gemm(1.0, &self.jac, &w.ainv_jt, 0.0);
-        let lam2 = self.p.singularity_damping * self.p.singularity_damping;
-        for i in 0..m {
-            w.jaj[(i, i)] += lam2;
-        }
-        if !cholesky_in_place(&mut w.jaj) {
-            w.jaj.fill_with_identity();
-        }
+        stages::task_velocity(&self.jac, obs.qd, &mut w.xd);
 
         if !self.started {
             self.started = true;
@@ -429,7 +440,7 @@ impl<K: Kinematics, I: NominalInertia, T: TorqueModel> TaskController for Baseli
                 // Λ₀ᵢᵢ = eᵢᵀ (JA⁻¹Jᵀ)⁻¹ eᵢ.
                 w.y_m.fill(0.0);
                 w.y_m[i] = 1.0;
-                cholesky_solve_in_place(&w.jaj, &mut w.y_m);
+                stages::solve_task(&w.jaj, &mut w.y_m);
                 self.lambda0[i] = w.y_m[i];
             }
             self.t_dis.copy_from_slice(&self.h);
@@ -438,22 +449,15 @@ impl<K: Kinematics, I: NominalInertia, T: TorqueModel> TaskController for Baseli
             self.tau_prev2.copy_from_slice(&self.h);
             self.tau_ref.copy_from_slice(&self.h);
         } else if dt > 0.0 {
-            // Velocity-consistent DOB (as the UMC's FilteredDifference source).
-            for i in 0..n {
-                w.tmp_n[i] = (obs.qd[i] - self.qd_prev[i]) / dt;
+            // Velocity-consistent DOB (3), the UMC's stages.
+            stages::measured_acceleration(obs.qd, &self.qd_prev, dt, &mut w.tmp_n);
+            self.a_n.mul(&w.tmp_n, &mut w.tmp_n2);
+            let a_vel = self.p.velocity_bandwidth.map(|g| (-g * dt).exp());
+            stages::torque_reference(a_vel, &self.tau_prev, &self.tau_prev2, &mut self.tau_ref);
+            for (a, g) in w.a_dob.iter_mut().zip(&self.p.dob_bandwidth) {
+                *a = (-g * dt).exp();
             }
-            mat_vec(&self.a_n, &w.tmp_n, &mut w.tmp_n2);
-            let a_vel = self.p.velocity_bandwidth.map_or(0.0, |g| (-g * dt).exp());
-            for i in 0..n {
-                let mean = if self.p.velocity_bandwidth.is_some() {
-                    0.5 * (self.tau_prev[i] + self.tau_prev2[i])
-                } else {
-                    self.tau_prev[i]
-                };
-                self.tau_ref[i] = a_vel * self.tau_ref[i] + (1.0 - a_vel) * mean;
-                let a = (-self.p.dob_bandwidth[i] * dt).exp();
-                self.t_dis[i] = a * self.t_dis[i] + (1.0 - a) * (self.tau_ref[i] - w.tmp_n2[i]);
-            }
+            stages::dob(&w.a_dob, &self.tau_ref, &w.tmp_n2, &mut self.t_dis);
             self.qd_prev.copy_from_slice(obs.qd);
         }
 
@@ -479,14 +483,19 @@ impl<K: Kinematics, I: NominalInertia, T: TorqueModel> TaskController for Baseli
                         None => self.lambda0[i] * (-self.p.kp[i] * self.e[i] - self.p.kd[i] * ed),
                     };
                 }
-                mat_tr_vec(&self.jac, &w.acc, &mut w.tau);
+                stages::transpose_map(&self.jac, &w.acc, &mut w.tau);
                 // Null-space torque (I − Jᵀ J#ᵀ) A q̈_ns = A q̈_ns − Jᵀ (JA⁻¹Jᵀ)⁻¹ J q̈_ns.
-                mat_vec(&self.a_n, &w.ns, &mut w.tmp_n);
-                mat_vec(&self.jac, &w.ns, &mut w.y_m);
-                cholesky_solve_in_place(&w.jaj, &mut w.y_m);
-                mat_tr_vec(&self.jac, &w.y_m, &mut w.tmp_n2);
+                stages::null_space_torque(
+                    &self.jac,
+                    &self.a_n,
+                    &w.jaj,
+                    &w.ns,
+                    &mut w.y_m,
+                    &mut w.tmp_n2,
+                    &mut w.tmp_n,
+                );
                 for i in 0..n {
-                    w.tau[i] += w.tmp_n[i] - w.tmp_n2[i] + self.h[i];
+                    w.tau[i] += w.tmp_n[i] + self.h[i];
                 }
             }
             kind => {
@@ -530,20 +539,27 @@ impl<K: Kinematics, I: NominalInertia, T: TorqueModel> TaskController for Baseli
                         _ => pd,
                     };
                 }
-                // q̈ = J#_A a + (I − J#_A J) q̈_ns = q̈_ns + A⁻¹Jᵀ (JA⁻¹Jᵀ)⁻¹ (a − J q̈_ns).
-                mat_vec(&self.jac, &w.ns, &mut w.y_m);
-                for i in 0..m {
-                    w.y_m[i] = w.acc[i] - w.y_m[i];
-                }
-                cholesky_solve_in_place(&w.jaj, &mut w.y_m);
-                mat_vec(&w.ainv_jt, &w.y_m, &mut w.tmp_n);
-                for i in 0..n {
-                    w.tmp_n[i] += w.ns[i];
-                }
-                mat_vec(&self.a_n, &w.tmp_n, &mut w.tau);
-                for i in 0..n {
-                    w.tau[i] += self.t_dis[i];
-                }
+                // q̈ = J#_A a + (I − J#_A J) q̈_ns, then τ = A q̈ + T̂_dis (4), the UMC's stages.
+                stages::resolve(
+                    &self.jac,
+                    &w.ainv_jt,
+                    &w.jaj,
+                    &w.acc,
+                    (n > m).then_some(&w.ns[..]),
+                    &mut w.y_m,
+                    &mut w.tmp_n2,
+                    &mut w.tmp_n,
+                );
+                stages::input_force(
+                    &self.a_n,
+                    &w.tmp_n,
+                    &self.t_dis,
+                    &self.p.torque_limit,
+                    &w.no_rate_limit,
+                    &self.tau_prev,
+                    dt,
+                    &mut w.tau,
+                );
             }
         }
         for i in 0..n {
@@ -563,6 +579,10 @@ impl<K: Kinematics, I: NominalInertia, T: TorqueModel> TaskController for Baseli
 
 /// Per-tick scratch of a [`Baseline`], sized once.
 struct Work {
+    /// DOB poles of this tick.
+    a_dob: Vec<f64>,
+    /// The baselines have no torque-rate limit: +∞ per joint.
+    no_rate_limit: Vec<f64>,
     xd: Vec<f64>,
     acc: Vec<f64>,
     y_m: Vec<f64>,
@@ -570,7 +590,6 @@ struct Work {
     tmp_n2: Vec<f64>,
     ns: Vec<f64>,
     tau: Vec<f64>,
-    a_chol: DMatrix<f64>,
     ainv_jt: DMatrix<f64>,
     jaj: DMatrix<f64>,
 }
@@ -578,6 +597,8 @@ struct Work {
 impl Work {
     fn new(n: usize, m: usize) -> Self {
         Self {
+            a_dob: vec![0.0; n],
+            no_rate_limit: vec![f64::INFINITY; n],
             xd: vec![0.0; m],
             acc: vec![0.0; m],
             y_m: vec![0.0; m],
@@ -585,7 +606,6 @@ impl Work {
             tmp_n2: vec![0.0; n],
             ns: vec![0.0; n],
             tau: vec![0.0; n],
-            a_chol: DMatrix::zeros(n, n),
             ainv_jt: DMatrix::zeros(n, m),
             jaj: DMatrix::zeros(m, m),
         }
@@ -648,7 +668,7 @@ pub fn arm_baseline_with(
     tool.translation.vector.z = s.tool_z;
     chain.set_tool(tool);
     let n = chain.dof();
-    let kin: Box<dyn Kinematics> = match s.task {
+    let kin: Box<dyn Kinematics<Scratch = ucm_kinematics::TaskScratch>> = match s.task {
         crate::arm::ArmTask::PlanarXY => Box::new(Axes::new(chain.clone(), &[Axis::X, Axis::Y])?),
         crate::arm::ArmTask::Pose => Box::new(Pose6::new(chain.clone())),
     };

@@ -111,17 +111,24 @@ impl ModelInertia {
 }
 
 impl NominalInertia for ModelInertia {
-    fn inertia(&mut self, q: &[f64], a_n: &mut DMatrix<f64>) {
+    /// The last valid `A_n` (held where the mass matrix cannot be evaluated).
+    type Scratch = [[f64; 2]; 2];
+
+    fn new_scratch(&self) -> [[f64; 2]; 2] {
+        self.last
+    }
+
+    fn inertia(&self, last: &mut [[f64; 2]; 2], q: &[f64], a_n: &mut DMatrix<f64>) {
         if let Ok(m) = self.plant.mass_matrix([q[0], q[1]]) {
             for r in 0..2 {
                 for c in 0..2 {
-                    self.last[r][c] = self.scale * m[r][c];
+                    last[r][c] = self.scale * m[r][c];
                 }
             }
         }
         for r in 0..2 {
             for c in 0..2 {
-                a_n[(r, c)] = self.last[r][c];
+                a_n[(r, c)] = last[r][c];
             }
         }
     }
@@ -154,7 +161,11 @@ impl NominalTorque {
 }
 
 impl TorqueModel for NominalTorque {
-    fn model_torque(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) -> bool {
+    type Scratch = ();
+
+    fn new_scratch(&self) {}
+
+    fn model_torque(&self, _: &mut (), q: &[f64], qd: &[f64], out: &mut [f64]) -> bool {
         if !self.enabled {
             return false;
         }
@@ -175,8 +186,9 @@ impl TorqueModel for NominalTorque {
 
 /// The UMC (`ucm_core::Umc`) on the pantograph as a [`TaskController`], with the nominal
 /// inertia `I` and torque model `M` it believes in (default: the plant model, scaled).
-pub struct UmcController<I = ModelInertia, M = NominalTorque> {
+pub struct UmcController<I: NominalInertia = ModelInertia, M: TorqueModel = NominalTorque> {
     umc: Umc<Pantograph, I, M>,
+    state: ucm_core::UmcState<Pantograph, I, M>,
     out: ucm_core::TickOutput,
     name: String,
 }
@@ -193,6 +205,7 @@ impl<I: NominalInertia, M: TorqueModel> UmcController<I, M> {
         let umc = Umc::with_model(Pantograph::default(), inertia, model, params)?;
         let out = umc.new_output();
         Ok(Self {
+            state: umc.new_state(),
             umc,
             out,
             name: name.to_string(),
@@ -218,6 +231,7 @@ impl UmcController {
         )?;
         let out = umc.new_output();
         Ok(Self {
+            state: umc.new_state(),
             umc,
             out,
             name: "umc".to_string(),
@@ -225,7 +239,7 @@ impl UmcController {
     }
 }
 
-impl<I, M> UmcController<I, M> {
+impl<I: NominalInertia, M: TorqueModel> UmcController<I, M> {
     /// The last tick's full diagnostics.
     pub fn output(&self) -> &ucm_core::TickOutput {
         &self.out
@@ -242,7 +256,7 @@ impl<I: NominalInertia, M: TorqueModel> TaskController for UmcController<I, M> {
     }
 
     fn step(&mut self, obs: &Observation<'_>, torque: &mut [f64]) -> StepInfo {
-        umc_step(&mut self.umc, &mut self.out, obs, torque)
+        umc_step(&self.umc, &mut self.state, &mut self.out, obs, torque)
     }
 }
 
@@ -250,7 +264,8 @@ impl<I: NominalInertia, M: TorqueModel> TaskController for UmcController<I, M> {
 /// out, the per-axis modes and forces as a [`StepInfo`]. Shared by every UMC controller of the
 /// simulations (pantograph and URDF arms).
 pub fn umc_step<K: ucm_core::Kinematics, I: NominalInertia, M: TorqueModel>(
-    umc: &mut Umc<K, I, M>,
+    umc: &Umc<K, I, M>,
+    state: &mut ucm_core::UmcState<K, I, M>,
     out: &mut ucm_core::TickOutput,
     obs: &Observation<'_>,
     torque: &mut [f64],
@@ -266,7 +281,7 @@ pub fn umc_step<K: ucm_core::Kinematics, I: NominalInertia, M: TorqueModel>(
         force: obs.force,
         dt: obs.dt,
     };
-    let fault = umc.step(&input, out).is_err();
+    let fault = umc.step(state, &input, out).is_err();
     torque.copy_from_slice(&out.torque);
     let mut info = StepInfo {
         axes: out.mode.len().min(MAX_AXES),

@@ -120,13 +120,14 @@ pub struct Sample {
 /// Runs a point-mass plant (x = q) under `umc` for `steps` periods. `reference(t)` gives the
 /// references; the measured force is the exact contact force (ideal sensor).
 pub fn run_point_mass<K: Kinematics, I: ucm_core::NominalInertia>(
-    umc: &mut Umc<K, I>,
+    umc: &Umc<K, I>,
     plant: &mut PointMass,
     steps: usize,
     dt: f64,
     mut reference: impl FnMut(f64) -> Reference,
     mut each: impl FnMut(&mut PointMass, f64),
 ) -> Vec<Sample> {
+    let mut state = umc.new_state();
     let mut out: TickOutput = umc.new_output();
     let mut log = Vec::with_capacity(steps);
     for k in 0..steps {
@@ -145,7 +146,7 @@ pub fn run_point_mass<K: Kinematics, I: ucm_core::NominalInertia>(
             force: Some(&f),
             dt,
         };
-        umc.step(&input, &mut out).expect("tick");
+        umc.step(&mut state, &input, &mut out).expect("tick");
         log.push(Sample {
             t,
             q: plant.q.clone(),
@@ -186,11 +187,14 @@ impl TwoLink {
 }
 
 impl Kinematics for TwoLink {
+    type Scratch = ();
+    fn new_scratch(&self) {}
     fn dims(&self) -> KinematicsDims {
         KinematicsDims::vector(2, 2)
     }
     fn forward(
-        &mut self,
+        &self,
+        _: &mut (),
         q: &[f64],
         x: &mut [f64],
         jacobian: &mut DMatrix<f64>,

@@ -219,7 +219,7 @@ fn panda_base_parameters_predict_validation_torques_within_5_percent() {
         }
         if k % 100 == 0 {
             dynamics.mass_matrix(&q, &mut a_true);
-            dynm.inertia(&q, &mut a_id);
+            dynm.inertia(&mut NominalInertia::new_scratch(&dynm), &q, &mut a_id);
             a_err = a_err.max((&a_id - &a_true).norm() / a_true.norm());
         }
     }

@@ -146,14 +146,23 @@ fn per_joint_model_recovers_known_parameters() {
         assert!((a.inertia.value - b.inertia.value).abs() <= 1e-12 * b.inertia.value.abs());
         assert!((a.coulomb.value - b.coulomb.value).abs() <= 1e-12 * b.coulomb.value.abs());
     }
-    let mut dynamics = loaded.dynamics().unwrap();
+    let dynamics = loaded.dynamics().unwrap();
     assert!(dynamics.is_constant());
     let mut a = nalgebra::DMatrix::zeros(2, 2);
-    dynamics.inertia(&[0.0, 0.0], &mut a);
+    dynamics.inertia(
+        &mut NominalInertia::new_scratch(&dynamics),
+        &[0.0, 0.0],
+        &mut a,
+    );
     assert_eq!(a[(0, 0)], joints[0].inertia.value);
     assert_eq!(a[(0, 1)], 0.0);
     let mut out = [0.0; 2];
-    assert!(dynamics.model_torque(&[0.0; 2], &[1.0, -1.0], &mut out));
+    assert!(dynamics.model_torque(
+        &mut TorqueModel::new_scratch(&dynamics),
+        &[0.0; 2],
+        &[1.0, -1.0],
+        &mut out
+    ));
     let expect0 = joints[0].viscous.value + joints[0].coulomb.value + joints[0].offset.value;
     assert!((out[0] - expect0).abs() < 1e-12);
     // ucm-core accepts it as its nominal inertia.

@@ -166,7 +166,7 @@ fn urdf_model_in_identified_form_matches_chain_dynamics() {
                 assert!((t1[i] + f[i] - t2[i]).abs() < 1e-8, "{file}: τ joint {i}");
             }
             dynamics.bias(&q, &qd, &mut t1);
-            assert!(dynm.model_torque(&q, &qd, &mut t2));
+            assert!(dynm.model_torque(&mut TorqueModel::new_scratch(&dynm), &q, &qd, &mut t2));
             for i in 0..n {
                 assert!(
                     (t1[i] + f[i] - t2[i]).abs() < 1e-8,
@@ -174,7 +174,7 @@ fn urdf_model_in_identified_form_matches_chain_dynamics() {
                 );
             }
             dynamics.mass_matrix(&q, &mut a1);
-            dynm.inertia(&q, &mut a2);
+            dynm.inertia(&mut NominalInertia::new_scratch(&dynm), &q, &mut a2);
             assert!((&a1 - &a2).amax() < 1e-8, "{file}: A(q)");
         }
     }
