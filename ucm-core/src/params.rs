@@ -123,7 +123,7 @@ pub struct NullSpace {
     /// Posture damping `k_d`, 1/s. Default 10.
     pub damping: f64,
     /// Posture `q_posture` (length `n`, rad or m). `None` (default): the configuration at the
-    /// first tick after construction or [`crate::Umc::reset`].
+    /// first tick after construction or [`crate::UmcState::reset`].
     pub posture: Option<Vec<f64>>,
 }
 
@@ -172,7 +172,7 @@ pub struct UmcParams {
     /// Null-space posture task (used only when `n > m`).
     pub null_space: NullSpace,
     /// Soft start, per task axis, in the task unit per second: on the first tick (and after
-    /// [`crate::Umc::reset`]) the controller's internal reference `x_ref + δ` starts where
+    /// [`crate::UmcState::reset`]) the controller's internal reference `x_ref + δ` starts where
     /// the robot is (`δ = e`) and `δ` returns to zero as a critically damped second-order
     /// system of bandwidth `soft_start_bandwidth`, from rest, never faster than this speed.
     /// Without it, an initial error beyond the saturation band is approached with `η`

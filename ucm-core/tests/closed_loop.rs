@@ -939,3 +939,50 @@ fn inertia_is_checked_at_construction_or_per_tick() {
     assert!(out.torque[0].is_finite());
     assert!(umc.step(&mut state, &input(&[0.5]), &mut out).is_ok());
 }
+
+/// A state belongs to the controller that made it: one of other sizes is rejected with a typed
+/// error and a zero (finite) torque, never a panic; the controller's own state still works.
+#[test]
+fn a_state_of_another_controller_is_rejected() {
+    let one = joint_umc(&[0.5], 1.0, 5000.0);
+    let two = joint_umc(&[0.5, 0.5], 1.0, 5000.0);
+    let mut foreign = one.new_state();
+    let mut own = two.new_state();
+    let mut out = two.new_output();
+    out.torque.fill(7.0);
+    let input = TickInput {
+        q: &[0.01, 0.0],
+        qd: &[0.0, 0.0],
+        x_ref: &[0.0, 0.0],
+        xd_ref: &[0.0, 0.0],
+        xdd_ref: &[0.0, 0.0],
+        f_pos: &[2.0, 2.0],
+        f_neg: &[-2.0, -2.0],
+        force: Some(&[0.0, 0.0]),
+        dt: DT,
+    };
+    assert_eq!(
+        two.step(&mut foreign, &input, &mut out),
+        Err(TickError::StateBuffers)
+    );
+    assert_eq!(out.torque, [0.0, 0.0]);
+    assert!(two.step(&mut own, &input, &mut out).is_ok());
+    assert!(out.torque.iter().all(|t| t.is_finite()));
+    // And the other way round: the small controller rejects the large one's state.
+    let mut out1 = one.new_output();
+    let input1 = TickInput {
+        q: &[0.01],
+        qd: &[0.0],
+        x_ref: &[0.0],
+        xd_ref: &[0.0],
+        xdd_ref: &[0.0],
+        f_pos: &[2.0],
+        f_neg: &[-2.0],
+        force: Some(&[0.0]),
+        dt: DT,
+    };
+    assert_eq!(
+        one.step(&mut own, &input1, &mut out1),
+        Err(TickError::StateBuffers)
+    );
+}
