@@ -15,7 +15,8 @@
 use ucm_core::nalgebra::DMatrix;
 use ucm_core::{Kinematics, SafetyLimits, Umc, UmcParams};
 use ucm_kinematics::{
-    Axes, Axis, ChainDynamics, Frame, ModelInertia, ModelTorque, Pose6, SerialChain, UrdfModel,
+    Axes, Axis, ChainDynamics, Frame, ModelInertia, ModelTorque, Pose6, SerialChain, TaskScratch,
+    UrdfModel,
 };
 
 use crate::environment::{ContactParams, Obstacle, Shape};
@@ -419,7 +420,8 @@ impl Default for ArmOptions {
     }
 }
 
-type ArmUmc = Guarded<Box<dyn Kinematics>, ModelInertia, ModelTorque>;
+type ArmKinematics = Box<dyn Kinematics<Scratch = TaskScratch>>;
+type ArmUmc = Guarded<ArmKinematics, ModelInertia, ModelTorque>;
 
 fn tool_frame(z: f64) -> Frame {
     let mut f = Frame::identity();
@@ -455,7 +457,7 @@ impl ArmRobot {
 }
 
 /// The task kinematics of a scenario on its chain.
-fn task_kinematics(s: &ArmScenario, chain: &SerialChain) -> Result<Box<dyn Kinematics>, ArmError> {
+fn task_kinematics(s: &ArmScenario, chain: &SerialChain) -> Result<ArmKinematics, ArmError> {
     Ok(match s.task {
         ArmTask::PlanarXY => Box::new(Axes::new(chain.clone(), &[Axis::X, Axis::Y])?),
         ArmTask::Pose => Box::new(Pose6::new(chain.clone())),
@@ -535,7 +537,7 @@ impl TaskController for ArmUmcController {
     }
 
     fn supervised(&self) -> bool {
-        matches!(self.umc, Guarded::Supervised(_))
+        matches!(self.umc, Guarded::Supervised(..))
     }
 
     fn resume(&mut self) -> Option<ucm_core::Fault> {
@@ -820,12 +822,13 @@ pub fn run_arm_scenario(s: &ArmScenario, opts: &ArmOptions) -> Result<RunRecord,
 
 /// The initial task coordinates and the task dimension of a scenario.
 fn initial_task(s: &ArmScenario, robot: &ArmRobot) -> Result<(Vec<f64>, usize), ArmError> {
-    let mut probe = task_kinematics(s, &robot.chain)?;
+    let probe = task_kinematics(s, &robot.chain)?;
+    let mut probe_scratch = probe.new_scratch();
     let dims = probe.dims();
     let mut x0 = vec![0.0; dims.coords];
     let mut jac_task = DMatrix::zeros(dims.task, dims.dof);
     probe
-        .forward(&s.q0, &mut x0, &mut jac_task)
+        .forward(&mut probe_scratch, &s.q0, &mut x0, &mut jac_task)
         .map_err(|_| ArmError::Kinematics)?;
     Ok((x0, dims.task))
 }

@@ -19,7 +19,7 @@
 use ucm_core::nalgebra::DMatrix;
 use ucm_core::{
     AxisMode, Fault, ForceSource, Kinematics, NominalInertia, ParamError, SafetyLimits, Supervisor,
-    TickInput, TickOutput, TorqueModel, Umc, UmcParams,
+    SupervisorState, TickInput, TickOutput, TorqueModel, Umc, UmcParams, UmcState,
 };
 use ucm_kinematics::Pantograph;
 
@@ -137,46 +137,64 @@ impl<T: TaskController + ?Sized> TaskController for Box<T> {
     }
 }
 
-/// The UMC as the simulation runs it: under the supervisor (the default of every scenario,
-/// example and `ucm simulate`) or bare (`--no-supervisor`, for comparison).
+/// The UMC as the simulation runs it, model and state together: under the supervisor (the
+/// default of every scenario, example and `ucm simulate`) or bare (`--no-supervisor`, for
+/// comparison).
 #[allow(clippy::large_enum_variant)]
-pub enum Guarded<K, I, M> {
-    /// `ucm_core::Supervisor` around the controller.
-    Supervised(Supervisor<K, I, M>),
-    /// The controller alone.
-    Bare(Umc<K, I, M>),
+pub enum Guarded<K: Kinematics, I: NominalInertia, M: TorqueModel> {
+    /// `ucm_core::Supervisor` around the controller, and its state.
+    Supervised(Supervisor<K, I, M>, SupervisorState<K, I, M>),
+    /// The controller alone, and its state.
+    Bare(Umc<K, I, M>, UmcState<K, I, M>),
 }
 
 impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Guarded<K, I, M> {
-    /// `umc` under a supervisor with `limits`, or bare when `limits` is `None`.
+    /// `umc` under a supervisor with `limits`, or bare when `limits` is `None`; the state is
+    /// allocated here.
     pub fn new(umc: Umc<K, I, M>, limits: Option<SafetyLimits>) -> Result<Self, ParamError> {
         Ok(match limits {
-            Some(l) => Guarded::Supervised(Supervisor::new(umc, l)?),
-            None => Guarded::Bare(umc),
+            Some(l) => {
+                let sup = Supervisor::new(umc, l)?;
+                let st = sup.new_state();
+                Guarded::Supervised(sup, st)
+            }
+            None => {
+                let st = umc.new_state();
+                Guarded::Bare(umc, st)
+            }
         })
     }
 
     /// The controller.
     pub fn umc(&self) -> &Umc<K, I, M> {
         match self {
-            Guarded::Supervised(s) => s.controller(),
-            Guarded::Bare(u) => u,
+            Guarded::Supervised(s, _) => s.controller(),
+            Guarded::Bare(u, _) => u,
         }
     }
 
     /// The supervisor's latched fault (`None` when bare).
     pub fn fault(&self) -> Option<Fault> {
         match self {
-            Guarded::Supervised(s) => s.fault(),
-            Guarded::Bare(_) => None,
+            Guarded::Supervised(_, st) => st.fault(),
+            Guarded::Bare(..) => None,
         }
     }
 
-    /// `Supervisor::resume` (bare: nothing to clear, returns `None`).
+    /// `SupervisorState::resume` (bare: nothing to clear, returns `None`).
     pub fn resume(&mut self) -> Option<Fault> {
         match self {
-            Guarded::Supervised(s) => s.resume(),
-            Guarded::Bare(_) => None,
+            Guarded::Supervised(_, st) => st.resume(),
+            Guarded::Bare(..) => None,
+        }
+    }
+
+    /// The same controller under a supervisor with `limits` (`None`: unchanged). The
+    /// controller's state starts fresh.
+    pub fn supervise(self, limits: Option<SafetyLimits>) -> Result<Self, ParamError> {
+        match (self, limits) {
+            (Guarded::Bare(u, _), Some(l)) => Guarded::new(u, Some(l)),
+            (g, _) => Ok(g),
         }
     }
 }
@@ -243,17 +261,24 @@ impl ModelInertia {
 }
 
 impl NominalInertia for ModelInertia {
-    fn inertia(&mut self, q: &[f64], a_n: &mut DMatrix<f64>) {
+    /// The last valid `A_n` (held where the mass matrix cannot be evaluated).
+    type Scratch = [[f64; 2]; 2];
+
+    fn new_scratch(&self) -> [[f64; 2]; 2] {
+        self.last
+    }
+
+    fn inertia(&self, last: &mut [[f64; 2]; 2], q: &[f64], a_n: &mut DMatrix<f64>) {
         if let Ok(m) = self.plant.mass_matrix([q[0], q[1]]) {
             for r in 0..2 {
                 for c in 0..2 {
-                    self.last[r][c] = self.scale * m[r][c];
+                    last[r][c] = self.scale * m[r][c];
                 }
             }
         }
         for r in 0..2 {
             for c in 0..2 {
-                a_n[(r, c)] = self.last[r][c];
+                a_n[(r, c)] = last[r][c];
             }
         }
     }
@@ -286,7 +311,11 @@ impl NominalTorque {
 }
 
 impl TorqueModel for NominalTorque {
-    fn model_torque(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) -> bool {
+    type Scratch = ();
+
+    fn new_scratch(&self) {}
+
+    fn model_torque(&self, _: &mut (), q: &[f64], qd: &[f64], out: &mut [f64]) -> bool {
         if !self.enabled {
             return false;
         }
@@ -310,7 +339,7 @@ impl TorqueModel for NominalTorque {
 ///
 /// Built bare; [`UmcController::supervised`] puts it under `ucm_core::Supervisor` (what
 /// `scenario::run_scenario` does by default).
-pub struct UmcController<I = ModelInertia, M = NominalTorque> {
+pub struct UmcController<I: NominalInertia = ModelInertia, M: TorqueModel = NominalTorque> {
     umc: Guarded<Pantograph, I, M>,
     out: ucm_core::TickOutput,
     name: String,
@@ -328,7 +357,7 @@ impl<I: NominalInertia, M: TorqueModel> UmcController<I, M> {
         let umc = Umc::with_model(Pantograph::default(), inertia, model, params)?;
         let out = umc.new_output();
         Ok(Self {
-            umc: Guarded::Bare(umc),
+            umc: Guarded::new(umc, None)?,
             out,
             name: name.to_string(),
         })
@@ -336,10 +365,7 @@ impl<I: NominalInertia, M: TorqueModel> UmcController<I, M> {
 
     /// The same controller under `ucm_core::Supervisor` with `limits` (`None`: stays bare).
     pub fn supervised(self, limits: Option<SafetyLimits>) -> Result<Self, ParamError> {
-        let umc = match self.umc {
-            Guarded::Bare(u) => Guarded::new(u, limits)?,
-            g @ Guarded::Supervised(_) => g,
-        };
+        let umc = self.umc.supervise(limits)?;
         Ok(Self { umc, ..self })
     }
 
@@ -367,14 +393,14 @@ impl UmcController {
         )?;
         let out = umc.new_output();
         Ok(Self {
-            umc: Guarded::Bare(umc),
+            umc: Guarded::new(umc, None)?,
             out,
             name: "umc".to_string(),
         })
     }
 }
 
-impl<I, M> UmcController<I, M> {
+impl<I: NominalInertia, M: TorqueModel> UmcController<I, M> {
     /// The last tick's full diagnostics.
     pub fn output(&self) -> &ucm_core::TickOutput {
         &self.out
@@ -395,7 +421,7 @@ impl<I: NominalInertia, M: TorqueModel> TaskController for UmcController<I, M> {
     }
 
     fn supervised(&self) -> bool {
-        matches!(self.umc, Guarded::Supervised(_))
+        matches!(self.umc, Guarded::Supervised(..))
     }
 
     fn resume(&mut self) -> Option<Fault> {
@@ -425,11 +451,11 @@ pub fn umc_step<K: Kinematics, I: NominalInertia, M: TorqueModel>(
         dt: obs.dt,
     };
     let (fault, latched) = match umc {
-        Guarded::Supervised(s) => {
-            let r = s.step(&input, out);
-            (r.is_err(), s.fault())
+        Guarded::Supervised(s, st) => {
+            let r = s.step(st, &input, out);
+            (r.is_err(), st.fault())
         }
-        Guarded::Bare(u) => (u.step(&input, out).is_err(), None),
+        Guarded::Bare(u, st) => (u.step(st, &input, out).is_err(), None),
     };
     torque.copy_from_slice(&out.torque);
     let mut info = StepInfo {
