@@ -1,57 +1,28 @@
 //! The supervised control tick of the simulation allocates nothing: a counting global
 //! allocator over the UMC under `ucm_core::Supervisor` behind `sim::umc_step` (pantograph and
 //! Panda), including ticks while a fault is latched, and over the RK4 arm plant's period.
-//! Allocations are counted per thread (the test harness's own thread may allocate while the
-//! test runs, which would make a global count flaky under load).
-#![allow(unsafe_code)]
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
+//! Allocations are counted on the measuring thread only (`ucm_testkit`): the test harness's
+//! own thread may allocate while the test runs, which would make a global count flaky.
 use ucm_robots::arm::{ArmPlant, ArmRobot, ArmScenario, ArmUmcController};
 use ucm_robots::pantograph::PantographPlant;
 use ucm_robots::scenario::{Scenario, ScenarioOptions};
 use ucm_robots::sim::{Observation, Plant, TaskController, UmcController};
 
-struct Counting;
-
-thread_local! {
-    // Const-initialised, no destructor: touching it never allocates.
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn bump() {
-    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-}
-
-fn allocs() -> usize {
-    ALLOCS.with(Cell::get)
-}
-
-// SAFETY: forwards to the system allocator; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        bump();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        bump();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
+// The workspace's one counting allocator: counts only on the measuring thread.
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: ucm_testkit::CountingAlloc = ucm_testkit::CountingAlloc;
 
 fn count<F: FnMut(usize)>(steps: usize, mut f: F) -> usize {
-    let before = allocs();
-    for k in 0..steps {
-        f(k);
-    }
-    allocs() - before
+    assert!(
+        ucm_testkit::is_installed(),
+        "the counting allocator is installed"
+    );
+    let ((), n) = ucm_testkit::measure(|| {
+        for k in 0..steps {
+            f(k);
+        }
+    });
+    n.calls
 }
 
 #[test]
