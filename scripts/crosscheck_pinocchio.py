@@ -177,7 +177,8 @@ def pinocchio_quantities(model, data, base: str, tip: str, q, qd):
     o_m_b = data.oMf[bf]
     b_m_t = o_m_b.actInv(data.oMf[tf])
     r = o_m_b.rotation
-    jw = pin.computeFrameJacobian(model, data, q, tf, pin.LOCAL_WORLD_ALIGNED)
+    # reshape: for a 1-DOF model the binding returns a flat array of 6
+    jw = np.asarray(pin.computeFrameJacobian(model, data, q, tf, pin.LOCAL_WORLD_ALIGNED)).reshape(6, model.nv)
     m = pin.crba(model, data, q).copy()
     m = np.triu(m) + np.triu(m, 1).T
     g = pin.computeGeneralizedGravity(model, data, q).copy()

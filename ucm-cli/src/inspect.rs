@@ -13,11 +13,15 @@ use crate::CliError;
 pub struct Args {
     /// The URDF file.
     pub urdf: PathBuf,
+    /// Refuse a URDF that loads only with warnings (missing limits, inertia remarks,
+    /// normalised axes).
+    #[arg(long)]
+    pub strict: bool,
 }
 
 /// Runs `ucm inspect`.
 pub fn run(args: &Args) -> Result<(), CliError> {
-    let model = crate::args::load(&args.urdf)?;
+    let model = crate::args::load(&args.urdf, args.strict)?;
     print!("{}", report(&model));
     Ok(())
 }
@@ -32,6 +36,10 @@ fn limit(v: f64) -> String {
 
 fn report(model: &UrdfModel) -> String {
     let mut s = String::new();
+    // Warnings first, one per line, naming the link or joint.
+    for w in model.warnings() {
+        let _ = writeln!(s, "warning: {w}");
+    }
     let links = model.links();
     let joints = model.joints();
     let total: f64 = links.iter().map(|l| l.inertial.mass).sum();
@@ -109,12 +117,9 @@ fn report(model: &UrdfModel) -> String {
                 );
             }
             Err(e) => {
-                let _ = writeln!(s, "  {root} -> {tip}: not a serial chain ({e})");
+                let _ = writeln!(s, "  {root} -> {tip}: no chain ({e})");
             }
         }
-    }
-    for w in model.warnings() {
-        let _ = writeln!(s, "warning: {w}");
     }
     s
 }

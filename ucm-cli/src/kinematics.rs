@@ -32,6 +32,9 @@ pub struct Args {
     /// Omit the dynamics (for URDFs without inertials).
     #[arg(long)]
     pub no_dynamics: bool,
+    /// Refuse a URDF that loads only with warnings.
+    #[arg(long)]
+    pub strict: bool,
 }
 
 fn matrix_rows(m: &DMatrix<f64>) -> Value {
@@ -55,17 +58,30 @@ fn pick_tip(model: &UrdfModel, base: &str) -> Result<String, CliError> {
     match below.as_slice() {
         [one] => Ok((*one).to_owned()),
         [] => Err(CliError(format!("no link below base '{base}'; give --tip"))),
-        many => Err(CliError(format!(
-            "several leaves below '{base}' ({}); give --tip",
-            many.join(", ")
-        ))),
+        many => {
+            let names: Vec<String> = many.iter().map(|s| (*s).to_owned()).collect();
+            Err(CliError(format!(
+                "{} leaves below '{base}' ({}); give --tip",
+                many.len(),
+                first_names(&names)
+            )))
+        }
     }
+}
+
+/// The first five names, then how many more.
+fn first_names(names: &[String]) -> String {
+    let mut s = names.iter().take(5).cloned().collect::<Vec<_>>().join(", ");
+    if names.len() > 5 {
+        s.push_str(&format!(", ... ({} more)", names.len() - 5));
+    }
+    s
 }
 
 /// Runs `ucm kinematics`.
 pub fn run(args: &Args) -> Result<(), CliError> {
     let file = args.urdf.display().to_string();
-    let model = crate::args::load(&args.urdf)?;
+    let model = crate::args::load(&args.urdf, args.strict)?;
     let base = match &args.base {
         Some(b) => b.clone(),
         None => model.links()[model.root()].name.clone(),
@@ -82,15 +98,10 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         Some(s) => crate::args::parse_list("qd", s)?,
         None => vec![0.0; n],
     };
-    for (name, v) in [("q", &q), ("qd", &qd)] {
-        if v.len() != n {
-            return Err(CliError(format!(
-                "--{name} has {} values, chain '{base}' -> '{tip}' has {n} joints ({})",
-                v.len(),
-                chain.joint_names().join(", ")
-            )));
-        }
-    }
+    // Lengths, finiteness and the ranges that keep the results finite.
+    chain
+        .check_coordinates(&q, Some(&qd))
+        .map_err(|e| CliError(format!("chain '{base}' -> '{tip}': {e}")))?;
     let mut jac = DMatrix::zeros(6, n);
     let pose = chain.forward(&q, &mut jac);
     let r = pose.rotation.matrix();

@@ -93,7 +93,17 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(CliError(msg)) => {
-            let line = msg.replace('\n', " ");
+            let mut line = msg.replace('\n', " ");
+            // One short line whatever the input held (names, numbers).
+            if line.len() > 1000 {
+                let cut = (0..=1000)
+                    .rev()
+                    .find(|&i| line.is_char_boundary(i))
+                    .unwrap_or(0);
+                let rest = line.len() - cut;
+                line.truncate(cut);
+                line.push_str(&format!("... ({rest} more bytes)"));
+            }
             eprintln!("ucm: error: {line}");
             ExitCode::FAILURE
         }

@@ -17,6 +17,26 @@ pub enum IdentError {
         #[source]
         source: std::io::Error,
     },
+    /// The log file is larger than [`MAX_LOG_BYTES`](crate::log::MAX_LOG_BYTES).
+    #[error("'{}' is {size} bytes, larger than the limit of {max} bytes", path.display())]
+    LogTooLarge {
+        /// The file.
+        path: PathBuf,
+        /// Its size in bytes.
+        size: u64,
+        /// The limit.
+        max: u64,
+    },
+    /// A line of the log is longer than [`MAX_LINE_BYTES`](crate::log::MAX_LINE_BYTES).
+    #[error("line {line}: {len} bytes, longer than the limit of {max} bytes")]
+    LineTooLong {
+        /// 1-based line number.
+        line: usize,
+        /// Its length in bytes.
+        len: usize,
+        /// The limit.
+        max: usize,
+    },
     /// The log has no header line.
     #[error("the log is empty: expected a header `t,q0,..,q<n-1>,[qd0,..,]tau0,..,tau<n-1>`")]
     EmptyLog,

@@ -764,6 +764,39 @@ pub fn identify_per_joint(
             )));
         }
     }
+    let inertia_matrix: Option<Vec<Vec<f64>>> = options.coupled_inertia.then(|| {
+        (0..n)
+            .map(|i| {
+                (0..n)
+                    .map(|j| {
+                        if i == j {
+                            joints[i].inertia.value
+                        } else {
+                            0.5 * (coupling[i][j] + coupling[j][i])
+                        }
+                    })
+                    .collect()
+            })
+            .collect()
+    });
+    // The smallest eigenvalue of A_n: of the full matrix when coupled (its diagonal can be
+    // positive while the matrix is indefinite), else the smallest diagonal entry.
+    let min_eig = match &inertia_matrix {
+        Some(m) => {
+            let a = nalgebra::DMatrix::from_fn(n, n, |i, j| m[i][j]);
+            let e = a.symmetric_eigenvalues().min();
+            if !(e > 0.0) {
+                return Err(IdentError::InvalidModel(format!(
+                    "the identified coupled inertia matrix is not positive definite (smallest eigenvalue {e:.3e}); excite the joints' accelerations more independently, or identify without --coupled"
+                )));
+            }
+            e
+        }
+        None => joints
+            .iter()
+            .map(|j| j.inertia.value)
+            .fold(f64::MAX, f64::min),
+    };
     let fit = FitReport {
         samples: len,
         rows: len * n,
@@ -775,30 +808,13 @@ pub fn identify_per_joint(
         torque_rms: tau_rms,
         sample_rate_hz: samples.sample_rate_hz,
         options: *options,
-        min_inertia_eigenvalue: joints
-            .iter()
-            .map(|j| j.inertia.value)
-            .fold(f64::MAX, f64::min),
+        min_inertia_eigenvalue: min_eig,
     };
     Ok(IdentifiedModel::new(
         joint_names,
         options.coulomb_threshold,
         ModelKind::PerJoint {
-            inertia_matrix: options.coupled_inertia.then(|| {
-                (0..n)
-                    .map(|i| {
-                        (0..n)
-                            .map(|j| {
-                                if i == j {
-                                    joints[i].inertia.value
-                                } else {
-                                    0.5 * (coupling[i][j] + coupling[j][i])
-                                }
-                            })
-                            .collect()
-                    })
-                    .collect()
-            }),
+            inertia_matrix,
             joints,
         },
         fit,

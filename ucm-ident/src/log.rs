@@ -22,6 +22,14 @@ use std::path::Path;
 
 use crate::error::IdentError;
 
+/// Largest log file [`ExcitationLog::from_csv_path`] reads, bytes (512 MiB: about an hour of
+/// a 7-joint arm at 1 kHz).
+pub const MAX_LOG_BYTES: u64 = 512 * 1024 * 1024;
+
+/// Longest line accepted in a log, bytes (64 KiB; a line of 3 n + 1 numbers needs about
+/// 25 bytes per number).
+pub const MAX_LINE_BYTES: usize = 64 * 1024;
+
 /// A logged run: per-joint columns of equal length.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ExcitationLog {
@@ -136,19 +144,55 @@ impl ExcitationLog {
         self.t.is_empty()
     }
 
-    /// Reads a log from a CSV file (format in the [module docs](self)).
+    /// Reads a log from a CSV file (format in the [module docs](self)): a regular file (a
+    /// FIFO or a device such as `/dev/zero` could block or never end) of at most
+    /// [`MAX_LOG_BYTES`], lines of at most [`MAX_LINE_BYTES`].
     pub fn from_csv_path(path: impl AsRef<Path>) -> Result<Self, IdentError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| IdentError::Io {
+        let io = |source| IdentError::Io {
             path: path.to_owned(),
             source,
-        })?;
+        };
+        let meta = std::fs::metadata(path).map_err(io)?;
+        if !meta.is_file() {
+            return Err(io(std::io::Error::other("not a regular file")));
+        }
+        if meta.len() > MAX_LOG_BYTES {
+            return Err(IdentError::LogTooLarge {
+                path: path.to_owned(),
+                size: meta.len(),
+                max: MAX_LOG_BYTES,
+            });
+        }
+        let mut text = String::new();
+        let file = std::fs::File::open(path).map_err(io)?;
+        std::io::Read::read_to_string(&mut std::io::Read::take(file, MAX_LOG_BYTES + 1), &mut text)
+            .map_err(io)?;
+        if text.len() as u64 > MAX_LOG_BYTES {
+            return Err(IdentError::LogTooLarge {
+                path: path.to_owned(),
+                size: text.len() as u64,
+                max: MAX_LOG_BYTES,
+            });
+        }
         Self::from_csv_str(&text)
     }
 
-    /// Parses a log from CSV text (format in the [module docs](self)). Checks the header,
-    /// field counts, numbers, finiteness and that time increases.
+    /// Parses a log from CSV text (format in the [module docs](self)). Checks line lengths
+    /// ([`MAX_LINE_BYTES`]), the header, field counts, numbers, finiteness and that time
+    /// increases.
     pub fn from_csv_str(text: &str) -> Result<Self, IdentError> {
+        if let Some((i, l)) = text
+            .lines()
+            .enumerate()
+            .find(|(_, l)| l.len() > MAX_LINE_BYTES)
+        {
+            return Err(IdentError::LineTooLong {
+                line: i + 1,
+                len: l.len(),
+                max: MAX_LINE_BYTES,
+            });
+        }
         let mut lines = text
             .lines()
             .enumerate()
@@ -299,12 +343,15 @@ impl ExcitationLog {
         s
     }
 
-    /// Writes [`to_csv_string`](Self::to_csv_string) to `path`.
+    /// Writes [`to_csv_string`](Self::to_csv_string) to `path`, atomically (a temporary
+    /// file renamed into place: a failed write leaves nothing).
     pub fn write_csv(&self, path: impl AsRef<Path>) -> Result<(), IdentError> {
         let path = path.as_ref();
-        std::fs::write(path, self.to_csv_string()).map_err(|source| IdentError::Io {
-            path: path.to_owned(),
-            source,
-        })
+        ucm_kinematics::atomic::write_atomic(path, self.to_csv_string().as_bytes()).map_err(
+            |source| IdentError::Io {
+                path: path.to_owned(),
+                source,
+            },
+        )
     }
 }

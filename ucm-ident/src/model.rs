@@ -373,12 +373,18 @@ impl IdentifiedModel {
         Ok(m)
     }
 
-    /// Writes the model to `path` as JSON.
+    /// Writes the model to `path` as JSON, after checking that [`load`](Self::load) will
+    /// accept it ([`validate`](Self::validate): a model that cannot be loaded is never
+    /// saved), atomically (a temporary file renamed into place: a failed write leaves
+    /// nothing, and an existing file is replaced only by a complete one).
     pub fn save(&self, path: impl AsRef<Path>) -> Result<(), IdentError> {
         let path = path.as_ref();
-        std::fs::write(path, self.to_json()).map_err(|source| IdentError::Io {
-            path: path.to_owned(),
-            source,
+        self.validate()?;
+        ucm_kinematics::atomic::write_atomic(path, self.to_json().as_bytes()).map_err(|source| {
+            IdentError::Io {
+                path: path.to_owned(),
+                source,
+            }
         })
     }
 

@@ -5,7 +5,20 @@ use nalgebra::{DMatrix, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use crate::error::ModelError;
 use crate::math::Frame;
-use crate::model::{JointKind, JointLimits, UrdfModel};
+use crate::model::{JointKind, JointLimits, MAX_LENGTH, UrdfModel};
+
+/// Most actuated joints a [`SerialChain`] may have: 512. The dynamics store `n × n`
+/// matrices and their algorithms are `O(n²)`; a 9,999-joint chain took 6.7 GB. Real arms,
+/// legs and humanoid chains have fewer than 50.
+pub const MAX_CHAIN_DOF: usize = 512;
+
+/// Largest joint angle [`SerialChain::check_coordinates`] accepts after mimic scaling, rad
+/// (10⁶ rad: beyond it `sin`/`cos` keep fewer than 10 significant digits of the angle).
+pub const MAX_JOINT_ANGLE: f64 = 1e6;
+
+/// Largest joint speed [`SerialChain::check_coordinates`] accepts after mimic scaling, rad/s
+/// or m/s (10⁴; the bias torques grow with its square).
+pub const MAX_JOINT_SPEED: f64 = 1e4;
 
 /// The motion of one chain element.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -167,6 +180,13 @@ impl SerialChain {
                 tip: tip.to_owned(),
             });
         }
+        if actuated.len() > MAX_CHAIN_DOF {
+            return Err(ModelError::TooMany {
+                what: "actuated joints in the chain",
+                count: actuated.len(),
+                max: MAX_CHAIN_DOF,
+            });
+        }
         let mut elements = Vec::new();
         let mut pending = Frame::identity();
         let mut path_links = vec![(b, None, Frame::identity())];
@@ -230,6 +250,89 @@ impl SerialChain {
     /// Number of actuated joints `n` (columns of the Jacobian).
     pub fn dof(&self) -> usize {
         self.names.len()
+    }
+
+    /// Checks joint coordinates given by a user before they are evaluated: `q` (and `qd`, if
+    /// given) of length [`dof`](Self::dof), finite, and every chain element's coordinate
+    /// `multiplier · q + offset` within [`MAX_JOINT_ANGLE`] (rad, revolute) or
+    /// [`MAX_LENGTH`] (m, prismatic), its speed within [`MAX_JOINT_SPEED`]. Within these
+    /// bounds, on a model that loaded, FK, Jacobian and dynamics are finite.
+    ///
+    /// Errors: [`ModelError::InvalidCoordinate`] naming the joint.
+    pub fn check_coordinates(&self, q: &[f64], qd: Option<&[f64]>) -> Result<(), ModelError> {
+        let n = self.dof();
+        for (what, v) in [("q", Some(q)), ("qd", qd)] {
+            if let Some(v) = v
+                && v.len() != n
+            {
+                return Err(ModelError::WrongLength {
+                    what,
+                    len: v.len(),
+                    dof: n,
+                    joints: crate::error::list(&self.names),
+                });
+            }
+        }
+        let bad =
+            |e: &Element, what: &'static str, value: f64, max: f64| ModelError::InvalidCoordinate {
+                joint: self.names[e.src].clone(),
+                what,
+                value,
+                max,
+            };
+        for e in &self.elements {
+            let qe = e.multiplier * q[e.src] + e.offset;
+            let max = match e.motion {
+                Motion::Revolute => MAX_JOINT_ANGLE,
+                Motion::Prismatic => MAX_LENGTH,
+            };
+            if !(qe.abs() <= max) {
+                return Err(bad(e, "position", q[e.src], max));
+            }
+            if let Some(qd) = qd {
+                let v = e.multiplier * qd[e.src];
+                if !(v.abs() <= MAX_JOINT_SPEED) {
+                    return Err(bad(e, "velocity", qd[e.src], MAX_JOINT_SPEED));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The first [`Link::defect`](crate::Link::defect) among the links whose inertials the
+    /// chain's dynamics use: the links moved by the chain's joints, and with `distal` the
+    /// subtrees hanging off them (the bodies [`OffChainBodies::Include`](crate::OffChainBodies)
+    /// adds). Links rigid with the base, and everything off the chain, are not looked at.
+    pub(crate) fn check_inertials(
+        &self,
+        model: &UrdfModel,
+        distal: bool,
+    ) -> Result<(), ModelError> {
+        let links = model.links();
+        let joints = model.joints();
+        let on_path: Vec<usize> = self.path_links.iter().map(|&(l, _, _)| l).collect();
+        let mut stack = Vec::new();
+        for &(link, owner, _) in &self.path_links {
+            if owner.is_none() {
+                continue;
+            }
+            stack.push(link);
+            while let Some(l) = stack.pop() {
+                if let Some(e) = &links[l].defect {
+                    return Err(e.clone());
+                }
+                if distal {
+                    stack.extend(
+                        links[l]
+                            .child_joints
+                            .iter()
+                            .map(|&j| joints[j].child)
+                            .filter(|c| !on_path.contains(c)),
+                    );
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Actuated joint names, base to tip (the order of `q`).

@@ -99,7 +99,7 @@ struct Accum {
 
 impl Accum {
     fn add(&mut self, at: &Frame, inr: &Inertial) {
-        if inr.mass == 0.0 {
+        if inr.mass == 0.0 && inr.inertia == Matrix3::zeros() {
             return;
         }
         let r = at.rotation.matrix();
@@ -112,10 +112,11 @@ impl Accum {
 
     fn body(&self) -> Body {
         if self.mass <= 0.0 {
+            // A rotational inertia without mass (a URDF may give one) is kept.
             return Body {
                 mass: 0.0,
                 com: Vector3::zeros(),
-                inertia: Matrix3::zeros(),
+                inertia: self.io,
             };
         }
         let com = self.h / self.mass;
@@ -135,14 +136,16 @@ fn parallel_axis(m: f64, c: &Vector3<f64>) -> Matrix3<f64> {
 impl ChainDynamics {
     /// Dynamics of `chain` (compiled from `model`) with default options.
     ///
-    /// Errors: [`ModelError::MasslessBody`] if a moving body has no mass.
+    /// Errors: [`ModelError::MasslessBody`] if a joint moves no mass (its body and all bodies
+    /// after it are massless); the first [`Link::defect`](crate::Link::defect) of a link whose
+    /// inertial the dynamics use.
     pub fn new(model: &UrdfModel, chain: &SerialChain) -> Result<Self, ModelError> {
         Self::with_options(model, chain, DynamicsOptions::default())
     }
 
     /// Dynamics of `chain` with `options`.
     ///
-    /// Errors: [`ModelError::MasslessBody`] if a moving body has no mass;
+    /// Errors: [`ModelError::MasslessBody`] if a joint moves no mass; a link defect;
     /// [`ModelError::InvalidOption`] for a non-finite gravity.
     pub fn with_options(
         model: &UrdfModel,
@@ -152,6 +155,7 @@ impl ChainDynamics {
         if !options.gravity.iter().all(|g| g.is_finite()) {
             return Err(ModelError::InvalidOption("gravity must be finite"));
         }
+        chain.check_inertials(model, options.off_chain != OffChainBodies::PathOnly)?;
         let nb = chain.elements.len();
         let links = model.links();
         let joints = model.joints();
@@ -178,8 +182,13 @@ impl ChainDynamics {
             }
         }
         let bodies: Vec<Body> = acc.iter().map(Accum::body).collect();
-        for (e, body) in chain.elements.iter().zip(&bodies) {
-            if body.mass <= 0.0 {
+        // Every joint must move some mass: the mass of its body and of all bodies after it
+        // (a massless intermediate link, such as the virtual links of a spherical joint made
+        // of three revolute joints, is fine).
+        let mut distal = 0.0;
+        for (e, body) in chain.elements.iter().zip(&bodies).rev() {
+            distal += body.mass;
+            if distal <= 0.0 {
                 return Err(ModelError::MasslessBody {
                     link: links[joints[e.joint].child].name.clone(),
                 });

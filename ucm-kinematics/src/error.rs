@@ -120,7 +120,7 @@ pub enum ModelError {
         link: String,
     },
     /// More than one link has no parent joint.
-    #[error("URDF has several root links: {}", roots.join(", "))]
+    #[error("URDF has {} root links: {}", roots.len(), list(roots))]
     MultipleRoots {
         /// The root links' names.
         roots: Vec<String>,
@@ -133,7 +133,9 @@ pub enum ModelError {
         /// The field, e.g. `origin.xyz`, `axis`, `limit.lower`, `inertial.mass`.
         field: &'static str,
     },
-    /// A number is finite but beyond [`crate::model::MAX_MAGNITUDE`] in magnitude.
+    /// A number is finite but beyond its bound in magnitude
+    /// ([`MAX_MAGNITUDE`](crate::model::MAX_MAGNITUDE), [`MAX_LENGTH`](crate::model::MAX_LENGTH)
+    /// for joint origins and centres of mass, the mimic bounds).
     #[error("{element}: field '{field}' exceeds {max:e} in magnitude")]
     OutOfRange {
         /// Link or joint.
@@ -149,12 +151,30 @@ pub enum ModelError {
         /// The joint.
         joint: String,
     },
-    /// A revolute or prismatic joint without `<limit>`, which the URDF spec requires. urdf-rs
-    /// reads a missing `<limit>` as all zeros, so an explicit all-zero one is rejected too.
-    #[error("joint '{joint}': revolute/prismatic joint has no <limit> (or an all-zero one)")]
-    MissingLimit {
-        /// The joint.
+    /// The strict policy ([`UrdfModel::check_strict`](crate::UrdfModel::check_strict)):
+    /// the model loaded with warnings.
+    #[error("strict: {warning}{}", if *more > 0 { format!(" (and {more} more warnings)") } else { String::new() })]
+    Strict {
+        /// The first warning.
+        warning: String,
+        /// How many more there are.
+        more: usize,
+    },
+    /// A chain of mimics whose resolved multiplier or offset (`q_joint = gain · q_master +
+    /// offset`) exceeds [`MAX_MIMIC_GAIN`](crate::model::MAX_MIMIC_GAIN) or
+    /// [`MAX_MIMIC_OFFSET`](crate::model::MAX_MIMIC_OFFSET).
+    #[error("joint '{joint}': mimic chain to '{master}' has {field} {value:e}, beyond {max:e}")]
+    MimicChainOutOfRange {
+        /// The mimic joint.
         joint: String,
+        /// The joint reached when the bound was exceeded.
+        master: String,
+        /// `mimic.multiplier` or `mimic.offset`.
+        field: &'static str,
+        /// The resolved value.
+        value: f64,
+        /// The bound.
+        max: f64,
     },
     /// `lower > upper` in a joint's `<limit>`.
     #[error("joint '{joint}': limit lower {lower} > upper {upper}")]
@@ -242,12 +262,40 @@ pub enum ModelError {
         /// Its type.
         kind: JointKind,
     },
-    /// A moving body of a chain (a link moved by a joint, with everything rigidly attached to
-    /// it) has no mass: the dynamics need a positive mass on every moving body.
-    #[error("link '{link}': moving body has no mass (add an <inertial>)")]
+    /// A joint of a chain moves no mass: its body (the link it moves, with everything rigidly
+    /// attached) and every body after it are massless, so the mass matrix is singular.
+    #[error("link '{link}': the joint before it moves no mass (add an <inertial>)")]
     MasslessBody {
         /// The first link of the body.
         link: String,
+    },
+    /// Joint coordinates of the wrong length
+    /// ([`SerialChain::check_coordinates`](crate::SerialChain::check_coordinates)).
+    #[error("{what} has {len} values, the chain has {dof} joints ({joints})")]
+    WrongLength {
+        /// `q` or `qd`.
+        what: &'static str,
+        /// Values given.
+        len: usize,
+        /// The chain's DOF.
+        dof: usize,
+        /// The first joint names (at most 5, then how many more).
+        joints: String,
+    },
+    /// A joint coordinate that is not finite or beyond its bound
+    /// ([`SerialChain::check_coordinates`](crate::SerialChain::check_coordinates)).
+    #[error(
+        "joint '{joint}': {what} {value:e} is not finite or beyond {max:e} (after mimic scaling)"
+    )]
+    InvalidCoordinate {
+        /// The actuated joint.
+        joint: String,
+        /// `position` (rad or m) or `velocity` (rad/s or m/s).
+        what: &'static str,
+        /// The value given.
+        value: f64,
+        /// The bound.
+        max: f64,
     },
     /// A task or option given by the caller is invalid.
     #[error("invalid task: {0}")]
@@ -263,6 +311,20 @@ pub enum ModelError {
         /// The value given.
         value: f64,
     },
+}
+
+/// At most the first 5 names of `names`, then how many more.
+pub(crate) fn list(names: &[String]) -> String {
+    let shown: Vec<String> = names
+        .iter()
+        .take(5)
+        .map(|n| crate::model::short(n))
+        .collect();
+    if names.len() > 5 {
+        format!("{}, ... ({} more)", shown.join(", "), names.len() - 5)
+    } else {
+        shown.join(", ")
+    }
 }
 
 /// The pantograph's inverse kinematics has no solution in the documented assembly mode.

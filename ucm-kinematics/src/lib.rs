@@ -8,6 +8,7 @@
 //! velocity, both in base-frame axes. Gravity defaults to `−9.81 m/s²` along the base `z`
 //! axis. Forces `F_e` are those the robot exerts on the environment.
 
+pub mod atomic;
 pub mod chain;
 pub mod dynamics;
 pub mod error;
@@ -17,12 +18,14 @@ pub mod pantograph;
 pub mod task;
 
 pub use chain::SerialChain;
+pub use chain::{MAX_CHAIN_DOF, MAX_JOINT_ANGLE, MAX_JOINT_SPEED};
 pub use dynamics::{ChainDynamics, DynamicsOptions, ModelInertia, ModelTorque, OffChainBodies};
 pub use error::{DynamicsFault, Element, IkError, ModelError};
 pub use math::{Frame, frame_from_xyz_rpy};
 pub use model::{
-    Inertial, Joint, JointDynamics, JointKind, JointLimits, Link, MAX_JOINTS, MAX_LINKS,
-    MAX_URDF_BYTES, MAX_XML_DEPTH, Mimic, UrdfModel, Warning,
+    INERTIA_EIG_RTOL, Inertial, Joint, JointDynamics, JointKind, JointLimits, LIMIT_MEANS_NONE,
+    Link, MAX_JOINTS, MAX_LENGTH, MAX_LINKS, MAX_MIMIC_GAIN, MAX_MIMIC_OFFSET, MAX_URDF_BYTES,
+    MAX_XML_DEPTH, Mimic, TRIANGLE_RTOL, UrdfModel, Warning,
 };
 pub use pantograph::{Pantograph, Singularity};
 pub use task::{Axes, Axis, Pose6, Position3};

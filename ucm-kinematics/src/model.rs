@@ -18,9 +18,34 @@ pub const MAX_JOINTS: usize = 10_000;
 /// element tree, so a deeply nested file would otherwise exhaust the stack).
 pub const MAX_XML_DEPTH: usize = 64;
 
-/// Relative tolerance of the inertia checks (positive definiteness and triangle inequality),
-/// relative to the trace of the tensor.
-const INERTIA_RTOL: f64 = 1e-12;
+/// Largest length accepted in a joint `<origin xyz>` and in an `<inertial>` origin (the
+/// centre of mass), m: 1 km. Beyond about 1e6 m the products of the dynamics (`m |c|²`, sums
+/// of terms of that size) lose every significant digit of the mass matrix, and no robot is
+/// that large.
+pub const MAX_LENGTH: f64 = 1e3;
+
+/// A joint limit (`lower`, `upper`, `effort`, `velocity`) at or beyond this magnitude means
+/// "no limit" (files write `1e10` or `1e16` for that) and reads as ±∞.
+pub const LIMIT_MEANS_NONE: f64 = 1e9;
+
+/// Largest accepted magnitude of a mimic multiplier, and of the product of the multipliers
+/// along a chain of mimics (dimensionless): 1000. Each multiplier within 1e9 is not enough:
+/// 40 of them multiply to infinity.
+pub const MAX_MIMIC_GAIN: f64 = 1e3;
+
+/// Largest accepted magnitude of a mimic offset, and of the offset of a chain of mimics
+/// resolved to its master, rad or m.
+pub const MAX_MIMIC_OFFSET: f64 = 1e3;
+
+/// Tolerance for negative eigenvalues of an inertia tensor, relative to its trace: an
+/// eigenvalue `λ ≥ −INERTIA_EIG_RTOL · tr(I) − 1e-15 kg·m²` is rounding (accepted as zero);
+/// below that the tensor is rejected as [`ModelError::InvalidInertia`].
+pub const INERTIA_EIG_RTOL: f64 = 1e-6;
+
+/// Tolerance of the triangle inequality of the principal moments `a + b ≥ c`, relative to
+/// the trace: a violation `c − a − b ≤ TRIANGLE_RTOL · tr(I)` is rounding in the file and
+/// accepted silently; a larger one is accepted with [`Warning::TriangleInequality`].
+pub const TRIANGLE_RTOL: f64 = 1e-3;
 
 /// A joint's type, as in the URDF `type` attribute.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -157,9 +182,15 @@ pub struct Link {
     pub parent_joint: Option<usize>,
     /// Indices of the joints whose parent this link is.
     pub child_joints: Vec<usize>,
+    /// Why the inertial cannot be used ([`ModelError::NegativeMass`] or
+    /// [`ModelError::InvalidInertia`]), `None` when it can. Such a link loads (with
+    /// [`Warning::InvalidInertial`]) so that chains not using it work; dynamics that include it
+    /// fail with this error.
+    pub defect: Option<ModelError>,
 }
 
-/// Something accepted but worth telling the user.
+/// Something accepted but worth telling the user (see the loading policy in
+/// `docs/kinematics.md`). [`UrdfModel::check_strict`] turns these into an error.
 #[derive(Clone, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum Warning {
@@ -170,35 +201,138 @@ pub enum Warning {
         /// Its length before normalisation.
         norm: f64,
     },
+    /// A revolute or prismatic joint without `<limit>` (or with an all-zero one; urdf-rs
+    /// cannot tell them apart), which the URDF spec requires: read as unlimited in position,
+    /// effort and velocity.
+    MissingLimit {
+        /// The joint.
+        joint: String,
+    },
+    /// Principal moments `a ≤ b ≤ c` with `c > a + b` by more than [`TRIANGLE_RTOL`] of the
+    /// trace: no rigid body has this inertia. Kept as given.
+    TriangleInequality {
+        /// The link.
+        link: String,
+        /// `(c − a − b) / (a + b + c)`, dimensionless.
+        excess: f64,
+    },
+    /// A link with zero mass but a non-zero (positive semi-definite) inertia tensor. Kept as
+    /// given (a rotational inertia without mass).
+    InertiaWithoutMass {
+        /// The link.
+        link: String,
+    },
+    /// A `<mimic>` that cannot apply (it names a missing joint, or a joint that is not
+    /// revolute, continuous or prismatic, or sits on one): ignored, so the joint moves on its
+    /// own (what Pinocchio does with every mimic).
+    MimicIgnored {
+        /// The joint with the `<mimic>`.
+        joint: String,
+        /// Why it was ignored.
+        reason: String,
+    },
+    /// A link whose `<inertial>` is physically impossible (a negative mass, or a tensor with
+    /// a clearly negative eigenvalue). The model loads, so that chains which do not use this
+    /// link work; building dynamics that would use it fails with [`Link::defect`]
+    /// ([`ModelError::NegativeMass`] or [`ModelError::InvalidInertia`]).
+    InvalidInertial {
+        /// The link.
+        link: String,
+        /// The error the dynamics will report.
+        error: String,
+    },
+}
+
+impl Warning {
+    /// The link or joint the warning is about.
+    pub fn element(&self) -> Element {
+        match self {
+            Self::AxisNormalised { joint, .. }
+            | Self::MissingLimit { joint }
+            | Self::MimicIgnored { joint, .. } => Element::Joint(joint.clone()),
+            Self::TriangleInequality { link, .. }
+            | Self::InertiaWithoutMass { link }
+            | Self::InvalidInertial { link, .. } => Element::Link(link.clone()),
+        }
+    }
 }
 
 impl core::fmt::Display for Warning {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             Self::AxisNormalised { joint, norm } => {
-                write!(f, "joint '{joint}': axis of length {norm} normalised")
+                write!(
+                    f,
+                    "joint '{}': axis of length {norm} normalised",
+                    short(joint)
+                )
+            }
+            Self::MissingLimit { joint } => write!(
+                f,
+                "joint '{}': revolute/prismatic joint without <limit> (or an all-zero one), read as unlimited",
+                short(joint)
+            ),
+            Self::TriangleInequality { link, excess } => write!(
+                f,
+                "link '{}': principal moments violate the triangle inequality by {excess:.3e} of the trace (kept as given)",
+                short(link)
+            ),
+            Self::InertiaWithoutMass { link } => write!(
+                f,
+                "link '{}': non-zero inertia tensor with zero mass (kept as given)",
+                short(link)
+            ),
+            Self::MimicIgnored { joint, reason } => {
+                write!(f, "joint '{}': <mimic> ignored: {reason}", short(joint))
+            }
+            Self::InvalidInertial { error, .. } => {
+                write!(f, "{error} (an error for dynamics that include this link)")
             }
         }
+    }
+}
+
+/// At most 120 characters of `s` (longer names and messages are cut with `…`), so that an
+/// error or warning stays one short line whatever the file contains.
+pub(crate) fn short(s: &str) -> String {
+    const MAX: usize = 120;
+    if s.chars().count() <= MAX {
+        s.to_owned()
+    } else {
+        let mut t: String = s.chars().take(MAX).collect();
+        t.push('…');
+        t
     }
 }
 
 /// A URDF robot, parsed and validated: a tree of links and joints with finite numbers,
 /// unit axes, consistent limits and physically possible inertials.
 ///
-/// What is checked, in order: no `<!DOCTYPE>` (no DTD, so no entity expansion or external
-/// entities); size limits ([`MAX_URDF_BYTES`], [`MAX_XML_DEPTH`],
-/// [`MAX_LINKS`], [`MAX_JOINTS`]); urdf-rs parsing; non-empty, unique names; joints naming
-/// existing links; one parent per link, one root, no cycle; every number finite (joint
-/// origins, axes, limits, dynamics, mimic, safety controller; link inertials and
-/// visual/collision origins); non-zero axes on non-fixed joints (other lengths are
-/// normalised with a [`Warning`]); a `<limit>` on every revolute and prismatic joint
-/// ([`ModelError::MissingLimit`]: urdf-rs reads a missing `<limit>` as all zeros, so an
-/// explicit all-zero one is rejected too); `lower <= upper`; non-negative effort, velocity,
-/// damping and friction; mimics naming existing one-DOF joints without cycles; inertials
-/// with non-negative mass, and when the mass is positive a positive-definite tensor whose
-/// principal moments satisfy the triangle inequality (a zero mass needs a zero tensor).
+/// The loading policy (the full table is in `docs/kinematics.md`): an error only for what
+/// makes the computation impossible or meaningless; everything else loads, some of it with a
+/// [`Warning`] ([`warnings`](Self::warnings); [`check_strict`](Self::check_strict) turns them
+/// into an error).
+///
+/// Errors, in order of checking: a `<!DOCTYPE>` (no DTD, so no entity expansion or external
+/// entities); size limits ([`MAX_URDF_BYTES`], [`MAX_XML_DEPTH`], [`MAX_LINKS`],
+/// [`MAX_JOINTS`]); what urdf-rs cannot parse; empty or duplicate names; joints naming
+/// missing links; a link with two parents, several roots, a cycle; a NaN or infinite number
+/// anywhere; a number beyond [`MAX_MAGNITUDE`], a joint origin or centre of mass beyond
+/// [`MAX_LENGTH`]; a zero axis on a moving joint; `lower > upper`; a negative effort,
+/// velocity, damping or friction; a mimic naming a missing or multi-DOF joint, a mimic cycle,
+/// a mimic multiplier or offset (or their products along a mimic chain) beyond
+/// [`MAX_MIMIC_GAIN`] / [`MAX_MIMIC_OFFSET`]; a negative mass; an inertia tensor with a clearly
+/// negative eigenvalue ([`INERTIA_EIG_RTOL`]).
+///
+/// Loads silently: point masses (positive mass, zero or positive semi-definite tensor),
+/// triangle-inequality violations within [`TRIANGLE_RTOL`], limits beyond
+/// [`LIMIT_MEANS_NONE`] (read as unlimited). Loads with a warning: a non-unit axis
+/// (normalised), a revolute or prismatic joint without `<limit>` (unlimited), a
+/// triangle-inequality violation beyond the tolerance, a non-zero tensor with zero mass.
 /// Whether moving bodies have a positive mass is checked when dynamics are built
-/// ([`ChainDynamics::new`](crate::ChainDynamics::new)), so kinematics-only files load.
+/// ([`ChainDynamics::new`](crate::ChainDynamics::new)), and joint types when a chain is
+/// ([`SerialChain::new`](crate::SerialChain::new)), so a problem on a link or joint off the
+/// requested chain never blocks it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct UrdfModel {
     name: String,
@@ -261,10 +395,10 @@ impl UrdfModel {
                 max: MAX_URDF_BYTES,
             });
         }
-        prescan(text)?;
-        let robot = urdf_rs::read_from_string(text).map_err(|e| {
+        let text = prescan(text)?;
+        let robot = urdf_rs::read_from_string(&text).map_err(|e| {
             let msg = e.to_string();
-            ModelError::Parse(msg.lines().next().unwrap_or("").to_owned())
+            ModelError::Parse(short(msg.lines().next().unwrap_or("")))
         })?;
         Self::from_robot(&robot)
     }
@@ -313,11 +447,19 @@ impl UrdfModel {
         // Links (numbers and inertials).
         let mut links = Vec::with_capacity(robot.links.len());
         for l in &robot.links {
+            let (inertial, defect) = validate_inertial(l, &mut warnings)?;
+            if let Some(e) = &defect {
+                warnings.push(Warning::InvalidInertial {
+                    link: l.name.clone(),
+                    error: e.to_string(),
+                });
+            }
             links.push(Link {
                 name: l.name.clone(),
-                inertial: validate_inertial(l)?,
+                inertial,
                 parent_joint: None,
                 child_joints: Vec::new(),
+                defect,
             });
         }
 
@@ -387,31 +529,49 @@ impl UrdfModel {
         // Mimics.
         for (i, j) in robot.joints.iter().enumerate() {
             let Some(m) = &j.mimic else { continue };
-            let target =
-                joint_index
-                    .get(&m.joint)
-                    .copied()
-                    .ok_or_else(|| ModelError::MimicMissing {
-                        joint: j.name.clone(),
-                        mimicked: m.joint.clone(),
-                    })?;
             let multiplier = m.multiplier.unwrap_or(1.0);
             let offset = m.offset.unwrap_or(0.0);
-            for (v, field) in [(multiplier, "mimic.multiplier"), (offset, "mimic.offset")] {
+            for (v, field, max) in [
+                (multiplier, "mimic.multiplier", MAX_MIMIC_GAIN),
+                (offset, "mimic.offset", MAX_MIMIC_OFFSET),
+            ] {
                 if !v.is_finite() {
                     return Err(ModelError::NonFinite {
                         element: Element::Joint(j.name.clone()),
                         field,
                     });
                 }
-            }
-            for k in [i, target] {
-                if !joints[k].kind.is_one_dof() {
-                    return Err(ModelError::UnsupportedMimic {
-                        joint: j.name.clone(),
-                        kind: joints[k].kind,
+                if v.abs() > max {
+                    return Err(ModelError::OutOfRange {
+                        element: Element::Joint(j.name.clone()),
+                        field,
+                        max,
                     });
                 }
+            }
+            // A mimic that cannot apply is ignored (the joint moves on its own, as in
+            // Pinocchio), with a warning.
+            let ignore = |reason: String| Warning::MimicIgnored {
+                joint: j.name.clone(),
+                reason,
+            };
+            let Some(target) = joint_index.get(&m.joint).copied() else {
+                warnings.push(ignore(format!(
+                    "the mimicked joint '{}' does not exist; the joint moves on its own",
+                    short(&m.joint)
+                )));
+                continue;
+            };
+            if let Some(k) = [i, target]
+                .into_iter()
+                .find(|&k| !joints[k].kind.is_one_dof())
+            {
+                warnings.push(ignore(format!(
+                    "joint '{}' is {}, not revolute, continuous or prismatic",
+                    short(&joints[k].name),
+                    joints[k].kind.as_str()
+                )));
+                continue;
             }
             joints[i].mimic = Some(Mimic {
                 joint: target,
@@ -422,13 +582,32 @@ impl UrdfModel {
         for i in 0..joints.len() {
             let mut k = i;
             let mut steps = 0;
+            // q_i = gain · q_k + offset, resolved down the mimic chain.
+            let (mut gain, mut off) = (1.0_f64, 0.0_f64);
             while let Some(m) = joints[k].mimic {
+                off += gain * m.offset;
+                gain *= m.multiplier;
                 k = m.joint;
                 steps += 1;
                 if k == i || steps > joints.len() {
                     return Err(ModelError::MimicCycle {
                         joint: joints[i].name.clone(),
                     });
+                }
+                // Bounded at every step, so the products stay finite.
+                for (v, field, max) in [
+                    (gain, "mimic.multiplier", MAX_MIMIC_GAIN),
+                    (off, "mimic.offset", MAX_MIMIC_OFFSET),
+                ] {
+                    if v.abs() > max {
+                        return Err(ModelError::MimicChainOutOfRange {
+                            joint: joints[i].name.clone(),
+                            master: joints[k].name.clone(),
+                            field,
+                            value: v,
+                            max,
+                        });
+                    }
                 }
             }
         }
@@ -474,9 +653,23 @@ impl UrdfModel {
         self.joint_index.get(name).copied()
     }
 
-    /// What was accepted with a remark (normalised axes).
+    /// What was accepted with a remark, in file order (links first, then joints), each
+    /// naming its link or joint: normalised axes, missing limits, triangle-inequality
+    /// violations beyond [`TRIANGLE_RTOL`], inertia without mass.
     pub fn warnings(&self) -> &[Warning] {
         &self.warnings
+    }
+
+    /// The strict policy: `Err(ModelError::Strict)` naming the first warning (and how many
+    /// more there are) if the model has any, `Ok(())` otherwise. `ucm --strict` uses it.
+    pub fn check_strict(&self) -> Result<(), ModelError> {
+        match self.warnings.first() {
+            None => Ok(()),
+            Some(w) => Err(ModelError::Strict {
+                warning: w.to_string(),
+                more: self.warnings.len() - 1,
+            }),
+        }
     }
 
     /// Links without child joints, in file order.
@@ -510,14 +703,32 @@ impl core::str::FromStr for UrdfModel {
     }
 }
 
-/// Rejects text nested deeper than [`MAX_XML_DEPTH`] and any `<!DOCTYPE` / `<!ENTITY`
-/// declaration, before the recursive parsers see it. A cheap over-approximation of XML
-/// nesting: every `<name` opens, `</` and `/>` close; comments, processing instructions and
-/// CDATA are skipped. Also checks that the root element is `<robot>` (urdf-rs accepts any).
-fn prescan(text: &str) -> Result<(), ModelError> {
+/// Checks the text before the recursive parsers see it, and returns it with what urdf-rs
+/// 0.9 cannot parse (and ucm does not use) blanked out.
+///
+/// * Rejects nesting deeper than [`MAX_XML_DEPTH`] and any `<!DOCTYPE` / `<!ENTITY`
+///   declaration, and checks that the root element is `<robot>` (urdf-rs accepts any).
+///   The scan follows XML's lexical rules closely enough to be exact on well-formed input:
+///   a tag ends at the first `>` outside a quoted attribute value (so `/>` or `>` inside
+///   `x="/>"` neither closes nor opens anything); comments, CDATA and processing
+///   instructions are skipped to their proper terminators (`-->`, `]]>`, `?>`). On
+///   malformed input it may over-count, never under-count: an unterminated construct ends
+///   the scan, and the parser then fails on it.
+/// * Blanks out self-closing `<texture/>` elements without a `filename` (urdf-rs 0.9 fails
+///   on them with "missing field filename"; icub, icub_reduced and romeo_laas_small of
+///   example-robot-data have them). Materials are not used by ucm.
+fn prescan(text: &str) -> Result<std::borrow::Cow<'_, str>, ModelError> {
     let b = text.as_bytes();
     let mut depth = 0usize;
     let mut seen_root = false;
+    // Byte ranges of empty `<texture/>` elements to blank out.
+    let mut blank: Vec<(usize, usize)> = Vec::new();
+    let find = |from: usize, pat: &[u8]| {
+        b[from..]
+            .windows(pat.len())
+            .position(|w| w == pat)
+            .map(|p| from + p + pat.len())
+    };
     let mut i = 0;
     while i < b.len() {
         if b[i] != b'<' {
@@ -525,25 +736,17 @@ fn prescan(text: &str) -> Result<(), ModelError> {
             continue;
         }
         let rest = &b[i..];
-        let skip_to = |pat: &[u8]| {
-            rest.windows(pat.len())
-                .position(|w| w == pat)
-                .map(|p| i + p + pat.len())
-                .unwrap_or(b.len())
-        };
         if rest.starts_with(b"<!--") {
-            i = skip_to(b"-->");
+            i = find(i + 4, b"-->").unwrap_or(b.len());
         } else if rest.starts_with(b"<![CDATA[") {
-            i = skip_to(b"]]>");
+            i = find(i + 9, b"]]>").unwrap_or(b.len());
         } else if rest.starts_with(b"<?") {
-            i = skip_to(b">");
+            i = find(i + 2, b"?>").unwrap_or(b.len());
         } else if rest.starts_with(b"<!") {
             return Err(ModelError::Doctype);
-        } else if rest.starts_with(b"</") {
-            depth = depth.saturating_sub(1);
-            i = skip_to(b">");
         } else {
-            if !seen_root {
+            let closing = rest.starts_with(b"</");
+            if !closing && !seen_root {
                 seen_root = true;
                 let name: String = text[i + 1..]
                     .chars()
@@ -554,18 +757,59 @@ fn prescan(text: &str) -> Result<(), ModelError> {
                     return Err(ModelError::WrongRootElement(name));
                 }
             }
-            let end = skip_to(b">");
-            let self_closing = end >= 2 && end <= b.len() && b[end - 2] == b'/';
-            if !self_closing {
+            // The tag's end: the first '>' outside quotes.
+            let mut k = i + 1;
+            let mut quote = 0u8;
+            let mut last = 0u8; // last byte outside quotes before '>'
+            while k < b.len() {
+                let c = b[k];
+                if quote != 0 {
+                    if c == quote {
+                        quote = 0;
+                    }
+                } else if c == b'"' || c == b'\'' {
+                    quote = c;
+                } else if c == b'>' {
+                    break;
+                } else if !c.is_ascii_whitespace() {
+                    last = c;
+                }
+                k += 1;
+            }
+            if k >= b.len() {
+                break; // unterminated tag: the parser reports it
+            }
+            if !closing && last == b'/' {
+                let name_end = (i + 1..k)
+                    .find(|&x| b[x].is_ascii_whitespace() || b[x] == b'/')
+                    .unwrap_or(k);
+                let tag = &b[i..=k];
+                if &b[i + 1..name_end] == b"texture" && !tag.windows(8).any(|w| w == b"filename") {
+                    blank.push((i, k + 1));
+                }
+            }
+            if closing {
+                depth = depth.saturating_sub(1);
+            } else if last != b'/' {
                 depth += 1;
                 if depth > MAX_XML_DEPTH {
                     return Err(ModelError::TooDeep { max: MAX_XML_DEPTH });
                 }
             }
-            i = end;
+            i = k + 1;
         }
     }
-    Ok(())
+    if blank.is_empty() {
+        return Ok(std::borrow::Cow::Borrowed(text));
+    }
+    let mut out = b.to_vec();
+    for (from, to) in blank {
+        out[from..to].fill(b' ');
+    }
+    // Whole tags from '<' to '>' became spaces: still UTF-8.
+    Ok(std::borrow::Cow::Owned(
+        String::from_utf8(out).unwrap_or_else(|_| text.to_owned()),
+    ))
 }
 
 /// The largest magnitude accepted for any number in a URDF (m, rad, kg, kg·m², N·m, …):
@@ -578,26 +822,41 @@ fn finite(
     element: impl FnOnce() -> Element,
     field: &'static str,
 ) -> Result<(), ModelError> {
+    bounded(v, element, field, MAX_MAGNITUDE)
+}
+
+/// Finite and at most `max` in magnitude.
+fn bounded(
+    v: &[f64],
+    element: impl FnOnce() -> Element,
+    field: &'static str,
+    max: f64,
+) -> Result<(), ModelError> {
     if !v.iter().all(|x| x.is_finite()) {
         Err(ModelError::NonFinite {
             element: element(),
             field,
         })
-    } else if v.iter().any(|x| x.abs() > MAX_MAGNITUDE) {
+    } else if v.iter().any(|x| x.abs() > max) {
         Err(ModelError::OutOfRange {
             element: element(),
             field,
-            max: MAX_MAGNITUDE,
+            max,
         })
     } else {
         Ok(())
     }
 }
 
-fn validate_inertial(l: &urdf_rs::Link) -> Result<Inertial, ModelError> {
+/// The link's inertial, and its defect if it is physically impossible (see
+/// [`Link::defect`]). Non-finite or out-of-range numbers are errors.
+fn validate_inertial(
+    l: &urdf_rs::Link,
+    warnings: &mut Vec<Warning>,
+) -> Result<(Inertial, Option<ModelError>), ModelError> {
     let el = || Element::Link(l.name.clone());
     let inr = &l.inertial;
-    finite(&inr.origin.xyz.0, el, "inertial.origin.xyz")?;
+    bounded(&inr.origin.xyz.0, el, "inertial.origin.xyz", MAX_LENGTH)?;
     finite(&inr.origin.rpy.0, el, "inertial.origin.rpy")?;
     finite(&[inr.mass.value], el, "inertial.mass")?;
     let i = &inr.inertia;
@@ -606,21 +865,17 @@ fn validate_inertial(l: &urdf_rs::Link) -> Result<Inertial, ModelError> {
         el,
         "inertial.inertia",
     )?;
+    // Visuals and collisions are not used: finite is enough.
     for v in &l.visual {
-        finite(&v.origin.xyz.0, el, "visual.origin.xyz")?;
-        finite(&v.origin.rpy.0, el, "visual.origin.rpy")?;
+        bounded(&v.origin.xyz.0, el, "visual.origin.xyz", f64::MAX)?;
+        bounded(&v.origin.rpy.0, el, "visual.origin.rpy", f64::MAX)?;
     }
     for c in &l.collision {
-        finite(&c.origin.xyz.0, el, "collision.origin.xyz")?;
-        finite(&c.origin.rpy.0, el, "collision.origin.rpy")?;
+        bounded(&c.origin.xyz.0, el, "collision.origin.xyz", f64::MAX)?;
+        bounded(&c.origin.rpy.0, el, "collision.origin.rpy", f64::MAX)?;
     }
     let mass = inr.mass.value;
-    if mass < 0.0 {
-        return Err(ModelError::NegativeMass {
-            link: l.name.clone(),
-            mass,
-        });
-    }
+    let frame = frame_from_xyz_rpy(inr.origin.xyz.0, inr.origin.rpy.0);
     let local = Matrix3::new(
         i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
     );
@@ -628,28 +883,48 @@ fn validate_inertial(l: &urdf_rs::Link) -> Result<Inertial, ModelError> {
         link: l.name.clone(),
         reason,
     };
-    if mass == 0.0 {
-        if local.iter().any(|&x| x != 0.0) {
-            return Err(bad("non-zero inertia tensor with zero mass"));
-        }
-    } else {
-        let eig = SymmetricEigen::new(local).eigenvalues;
-        let trace = local.trace();
-        let tol = INERTIA_RTOL * trace.abs();
-        if trace <= 0.0 || eig.iter().any(|&e| e <= tol) {
-            return Err(bad("tensor is not positive definite"));
-        }
-        let (a, b, c) = (eig[0], eig[1], eig[2]);
-        if a + b < c - tol || a + c < b - tol || b + c < a - tol {
-            return Err(bad("principal moments violate the triangle inequality"));
-        }
-    }
-    let frame = frame_from_xyz_rpy(inr.origin.xyz.0, inr.origin.rpy.0);
-    Ok(Inertial {
+    let inertial = Inertial {
         mass,
         com: frame.translation.vector,
         inertia: frame.rotation.matrix() * local * frame.rotation.matrix().transpose(),
-    })
+    };
+    if mass < 0.0 {
+        return Ok((
+            inertial,
+            Some(ModelError::NegativeMass {
+                link: l.name.clone(),
+                mass,
+            }),
+        ));
+    }
+    if local.iter().any(|&x| x != 0.0) {
+        let eig = SymmetricEigen::new(local).eigenvalues;
+        let trace = eig.sum();
+        let min = eig.min();
+        if min < -INERTIA_EIG_RTOL * trace.max(0.0) - 1e-15 {
+            return Ok((
+                inertial,
+                Some(bad(
+                    "tensor has a clearly negative eigenvalue (not positive semi-definite)",
+                )),
+            ));
+        }
+        let mut e = [eig[0], eig[1], eig[2]];
+        e.sort_by(f64::total_cmp);
+        let excess = (e[2] - e[0] - e[1]) / trace;
+        if trace > 0.0 && excess > TRIANGLE_RTOL {
+            warnings.push(Warning::TriangleInequality {
+                link: l.name.clone(),
+                excess,
+            });
+        }
+        if mass == 0.0 {
+            warnings.push(Warning::InertiaWithoutMass {
+                link: l.name.clone(),
+            });
+        }
+    }
+    Ok((inertial, None))
 }
 
 fn validate_joint(
@@ -660,14 +935,24 @@ fn validate_joint(
 ) -> Result<Joint, ModelError> {
     use urdf_rs::JointType as T;
     let el = || Element::Joint(j.name.clone());
-    finite(&j.origin.xyz.0, el, "origin.xyz")?;
+    bounded(&j.origin.xyz.0, el, "origin.xyz", MAX_LENGTH)?;
     finite(&j.origin.rpy.0, el, "origin.rpy")?;
     finite(&j.axis.xyz.0, el, "axis")?;
     let lim = &j.limit;
-    finite(&[lim.lower], el, "limit.lower")?;
-    finite(&[lim.upper], el, "limit.upper")?;
-    finite(&[lim.effort], el, "limit.effort")?;
-    finite(&[lim.velocity], el, "limit.velocity")?;
+    // Limits only need to be numbers: huge ones mean "none" (LIMIT_MEANS_NONE).
+    bounded(&[lim.lower], el, "limit.lower", f64::MAX)?;
+    bounded(&[lim.upper], el, "limit.upper", f64::MAX)?;
+    bounded(&[lim.effort], el, "limit.effort", f64::MAX)?;
+    bounded(&[lim.velocity], el, "limit.velocity", f64::MAX)?;
+    let none = |v: f64| {
+        if v >= LIMIT_MEANS_NONE {
+            f64::INFINITY
+        } else if v <= -LIMIT_MEANS_NONE {
+            f64::NEG_INFINITY
+        } else {
+            v
+        }
+    };
     let dynamics = match &j.dynamics {
         Some(d) => {
             finite(&[d.damping], el, "dynamics.damping")?;
@@ -680,7 +965,8 @@ fn validate_joint(
         None => JointDynamics::default(),
     };
     if let Some(s) = &j.safety_controller {
-        finite(
+        // Not used: finite is enough (soft limits may be written as 1e16 too).
+        bounded(
             &[
                 s.soft_lower_limit,
                 s.soft_upper_limit,
@@ -689,18 +975,16 @@ fn validate_joint(
             ],
             el,
             "safety_controller",
+            f64::MAX,
         )?;
     }
     if let Some(c) = &j.calibration {
-        finite(
+        bounded(
             &[c.rising.unwrap_or(0.0), c.falling.unwrap_or(0.0)],
             el,
             "calibration",
+            f64::MAX,
         )?;
-    }
-    if let Some(m) = &j.mimic {
-        finite(&[m.multiplier.unwrap_or(1.0)], el, "mimic.multiplier")?;
-        finite(&[m.offset.unwrap_or(0.0)], el, "mimic.offset")?;
     }
     let kind = match j.joint_type {
         T::Revolute => JointKind::Revolute,
@@ -748,9 +1032,10 @@ fn validate_joint(
             let all_zero =
                 lim.lower == 0.0 && lim.upper == 0.0 && lim.effort == 0.0 && lim.velocity == 0.0;
             if all_zero {
-                return Err(ModelError::MissingLimit {
+                warnings.push(Warning::MissingLimit {
                     joint: j.name.clone(),
                 });
+                JointLimits::default()
             } else {
                 if lim.lower > lim.upper {
                     return Err(ModelError::InvertedLimits {
@@ -760,17 +1045,17 @@ fn validate_joint(
                     });
                 }
                 JointLimits {
-                    lower: lim.lower,
-                    upper: lim.upper,
-                    effort: lim.effort,
-                    velocity: lim.velocity,
+                    lower: none(lim.lower),
+                    upper: none(lim.upper),
+                    effort: none(lim.effort),
+                    velocity: none(lim.velocity),
                 }
             }
         }
         JointKind::Continuous => {
             // Position limits are ignored for continuous joints (URDF spec); effort and
             // velocity are kept when given.
-            let given = |v: f64| if v > 0.0 { v } else { f64::INFINITY };
+            let given = |v: f64| if v > 0.0 { none(v) } else { f64::INFINITY };
             JointLimits {
                 effort: given(lim.effort),
                 velocity: given(lim.velocity),
@@ -844,23 +1129,85 @@ mod tests {
         l
     }
 
+    /// (defect?, warnings) of one inertial.
+    fn check(mass: f64, diag: [f64; 3], ixy: f64) -> (Option<ModelError>, Vec<Warning>) {
+        let mut w = Vec::new();
+        let (_, defect) = validate_inertial(&link_with(mass, diag, ixy), &mut w).unwrap();
+        (defect, w)
+    }
+
     #[test]
-    fn inertials_are_checked() {
-        assert!(validate_inertial(&link_with(1.0, [1.0, 1.0, 1.0], 0.0)).is_ok());
+    fn inertials_follow_the_policy() {
+        assert_eq!(check(1.0, [1.0, 1.0, 1.0], 0.0), (None, vec![]));
         // Triangle inequality with equality (a thin rod / flat plate limit) passes.
-        assert!(validate_inertial(&link_with(1.0, [1.0, 1.0, 2.0], 0.0)).is_ok());
+        assert_eq!(check(1.0, [1.0, 1.0, 2.0], 0.0), (None, vec![]));
+        // A violation within TRIANGLE_RTOL of the trace (rounding): silent.
+        assert_eq!(check(1.0, [1.0, 1.0, 2.0 + 3e-3], 0.0), (None, vec![]));
+        // Beyond it: a warning, kept.
+        let (d, w) = check(1.0, [1.0, 1.0, 2.1], 0.0);
+        assert!(d.is_none());
+        assert!(
+            matches!(&w[..], [Warning::TriangleInequality { excess, .. }] if (excess - 0.1 / 4.1).abs() < 1e-12)
+        );
+        // A point mass (zero tensor) and a positive semi-definite tensor: silent.
+        assert_eq!(check(1e-9, [0.0; 3], 0.0), (None, vec![]));
+        assert_eq!(check(1.0, [0.0, 1.0, 1.0], 0.0), (None, vec![])); // a thin rod
+        // Rounding-level negative eigenvalue: accepted.
+        assert_eq!(check(1.0, [-1e-9, 1.0, 1.0], 0.0), (None, vec![]));
+        // A line tensor (eigenvalues 0, 0, 2): positive semi-definite, but c = a + b + 2.
         assert!(matches!(
-            validate_inertial(&link_with(1.0, [1.0, 1.0, 2.1], 0.0)),
-            Err(ModelError::InvalidInertia { .. })
+            &check(1.0, [1.0, 1.0, 0.0], 1.0).1[..],
+            [Warning::TriangleInequality { .. }]
+        ));
+        // A clearly negative eigenvalue, a negative mass: a defect (used by the dynamics).
+        assert!(matches!(
+            check(1.0, [1.0, 1.0, 1.0], 1.5).0,
+            Some(ModelError::InvalidInertia { .. })
         ));
         assert!(matches!(
-            validate_inertial(&link_with(1.0, [1.0, 1.0, 1.0], 1.5)),
-            Err(ModelError::InvalidInertia { .. })
+            check(-1.0, [1.0, 1.0, 1.0], 0.0).0,
+            Some(ModelError::NegativeMass { .. })
         ));
-        assert!(matches!(
-            validate_inertial(&link_with(0.0, [1.0, 1.0, 1.0], 0.0)),
-            Err(ModelError::InvalidInertia { .. })
-        ));
-        assert!(validate_inertial(&link_with(0.0, [0.0; 3], 0.0)).is_ok());
+        // Zero mass with a tensor: a warning, kept.
+        let (d, w) = check(0.0, [1.0, 1.0, 1.0], 0.0);
+        assert!(d.is_none());
+        assert!(matches!(&w[..], [Warning::InertiaWithoutMass { .. }]));
+        assert_eq!(check(0.0, [0.0; 3], 0.0), (None, vec![]));
+    }
+
+    #[test]
+    fn prescan_ignores_markup_inside_attribute_values() {
+        // Issue 11, hostile case 1: `/>` inside an attribute value hid the nesting.
+        let n = 30_000;
+        let text = format!(
+            "<robot name=\"r\"><link name=\"base\"/>{}{}</robot>",
+            "<a x=\"/>\">".repeat(n),
+            "</a>".repeat(n)
+        );
+        assert_eq!(
+            prescan(&text).err(),
+            Some(ModelError::TooDeep { max: MAX_XML_DEPTH })
+        );
+        let text = format!(
+            "<robot>{}{}</robot>",
+            "<a x='>'>".repeat(100),
+            "</a>".repeat(100)
+        );
+        assert_eq!(
+            prescan(&text).err(),
+            Some(ModelError::TooDeep { max: MAX_XML_DEPTH })
+        );
+        // Processing instructions end at `?>`, not at the first `>`.
+        assert!(prescan("<?xml a=\">\"?><robot/>").is_ok());
+    }
+
+    #[test]
+    fn prescan_blanks_empty_textures_only() {
+        let t = "<robot><material name=\"m\"><texture /></material></robot>";
+        let out = prescan(t).unwrap();
+        assert_eq!(out.len(), t.len());
+        assert!(!out.contains("texture"));
+        let t = "<robot><material name=\"m\"><texture filename=\"a.png\"/></material></robot>";
+        assert!(matches!(prescan(t).unwrap(), std::borrow::Cow::Borrowed(_)));
     }
 }

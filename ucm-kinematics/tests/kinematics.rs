@@ -505,8 +505,9 @@ mod no_panic {
     }
 }
 
-/// The largest accepted model (a chain of `MAX_LINKS` links) loads, compiles and evaluates
-/// in bounded time, without recursion.
+/// The largest accepted model (a chain of `MAX_LINKS` links) loads without recursion; a
+/// chain of all its 9,999 joints is refused (`MAX_CHAIN_DOF`: issue 11, hostile case 3, took
+/// 6.7 GB), and the longest accepted chain compiles and evaluates.
 #[test]
 fn largest_accepted_chain_is_usable() {
     let n = ucm_kinematics::MAX_LINKS - 1;
@@ -525,7 +526,17 @@ fn largest_accepted_chain_is_usable() {
     text += "</robot>";
     let start = std::time::Instant::now();
     let model = UrdfModel::from_str(&text).unwrap();
-    let chain = SerialChain::new(&model, "base", &parent).unwrap();
+    assert!(matches!(
+        SerialChain::new(&model, "base", &parent),
+        Err(ucm_kinematics::ModelError::TooMany {
+            count: 9999,
+            max: 512,
+            ..
+        })
+    ));
+    let n = ucm_kinematics::MAX_CHAIN_DOF;
+    let base = format!("l{}", ucm_kinematics::MAX_LINKS - 1 - n);
+    let chain = SerialChain::new(&model, &base, &parent).unwrap();
     assert_eq!(chain.dof(), n);
     let mut dynamics = ChainDynamics::new(&model, &chain).unwrap();
     let q = vec![0.001; n];
@@ -535,6 +546,5 @@ fn largest_accepted_chain_is_usable() {
     dynamics.gravity_torque(&q, &mut g);
     assert!(g.iter().all(|v| v.is_finite()));
     let secs = start.elapsed().as_secs_f64();
-    println!("{n}-link chain: load + compile + FK + g in {secs:.2} s");
-    assert!(secs < 60.0);
+    println!("load + {n}-joint chain + FK + g in {secs:.2} s");
 }

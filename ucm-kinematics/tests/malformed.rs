@@ -111,11 +111,6 @@ rejects!(
 );
 rejects!(zero_axis, "zero_axis.urdf", ModelError::ZeroAxis { joint } if joint == "j2");
 rejects!(
-    revolute_no_limit,
-    "revolute_no_limit.urdf",
-    ModelError::MissingLimit { joint } if joint == "j1"
-);
-rejects!(
     limit_no_velocity,
     "limit_no_velocity.urdf",
     ModelError::Parse(_)
@@ -138,22 +133,12 @@ rejects!(
 rejects!(
     inertia_not_pd,
     "inertia_not_pd.urdf",
-    ModelError::InvalidInertia { link, reason } if link == "l1" && reason.contains("positive definite")
+    ModelError::InvalidInertia { link, reason } if link == "l1" && reason.contains("negative eigenvalue")
 );
 rejects!(
     inertia_negative_diagonal,
     "inertia_negative_diagonal.urdf",
-    ModelError::InvalidInertia { link, reason } if link == "l1" && reason.contains("positive definite")
-);
-rejects!(
-    inertia_triangle,
-    "inertia_triangle.urdf",
-    ModelError::InvalidInertia { link, reason } if link == "l1" && reason.contains("triangle")
-);
-rejects!(
-    mimic_missing_joint,
-    "mimic_missing_joint.urdf",
-    ModelError::MimicMissing { joint, mimicked } if joint == "j2" && mimicked == "j9"
+    ModelError::InvalidInertia { link, reason } if link == "l1" && reason.contains("negative eigenvalue")
 );
 rejects!(
     mimic_nan_multiplier,
@@ -180,6 +165,55 @@ rejects!(bad_number, "bad_number.urdf", ModelError::Parse(_));
 rejects!(short_vector, "short_vector.urdf", ModelError::Parse(_));
 rejects!(billion_laughs, "billion_laughs.urdf", ModelError::Doctype);
 rejects!(external_entity, "external_entity.urdf", ModelError::Doctype);
+
+/// Loads (the policy of docs/kinematics.md) with exactly one warning, about `element`, and
+/// `check_strict` refuses it.
+fn loads_with_warning(name: &str, element: Element) -> (UrdfModel, SerialChain) {
+    let (model, chain) = pipeline(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+    assert_eq!(model.warnings().len(), 1, "{name}: {:?}", model.warnings());
+    assert_eq!(model.warnings()[0].element(), element, "{name}");
+    assert!(matches!(
+        model.check_strict(),
+        Err(ModelError::Strict { more: 0, .. })
+    ));
+    (model, chain)
+}
+
+#[test]
+fn revolute_no_limit_loads_unlimited_with_a_warning() {
+    let (model, chain) = loads_with_warning("revolute_no_limit.urdf", joint("j1"));
+    assert!(matches!(
+        &model.warnings()[0],
+        ucm_kinematics::Warning::MissingLimit { joint } if joint == "j1"
+    ));
+    let l = chain.limits()[0];
+    assert_eq!((l.lower, l.upper), (f64::NEG_INFINITY, f64::INFINITY));
+    assert_eq!((l.effort, l.velocity), (f64::INFINITY, f64::INFINITY));
+}
+
+#[test]
+fn inertia_triangle_loads_with_a_warning() {
+    // ixx = iyy = 1, izz = 5: izz exceeds ixx + iyy by 3, that is 3/7 of the trace.
+    let (model, _) = loads_with_warning("inertia_triangle.urdf", Element::Link("l1".into()));
+    match &model.warnings()[0] {
+        ucm_kinematics::Warning::TriangleInequality { excess, .. } => {
+            assert!((excess - 3.0 / 7.0).abs() < 1e-12, "{excess}")
+        }
+        w => panic!("{w:?}"),
+    }
+}
+
+#[test]
+fn mimic_missing_joint_is_ignored_with_a_warning() {
+    let (model, chain) = loads_with_warning("mimic_missing_joint.urdf", joint("j2"));
+    assert!(
+        model.warnings()[0]
+            .to_string()
+            .contains("'j9' does not exist")
+    );
+    // j2 moves on its own.
+    assert_eq!(chain.joint_names(), ["j1", "j2"]);
+}
 
 #[test]
 fn ok_loads() {

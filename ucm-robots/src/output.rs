@@ -2,8 +2,7 @@
 //! tables (fixed-width text for terminals, Markdown for docs).
 
 use std::collections::BTreeMap;
-use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
@@ -64,17 +63,22 @@ fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
     }
 }
 
-/// Creates `path`'s parent directory if needed and opens the file for buffered writing.
-fn create(path: &Path) -> Result<BufWriter<File>, OutputError> {
+/// Creates `path`'s parent directory if needed and writes the file atomically with `fill`
+/// (a temporary file renamed into place: a failed write, such as a full disk, leaves
+/// nothing that looks like a result).
+fn create(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<(), OutputError> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(io_error(dir))?;
     }
-    Ok(BufWriter::new(File::create(path).map_err(io_error(path))?))
+    ucm_kinematics::atomic::write_atomic_with(path, fill).map_err(io_error(path))
 }
 
 /// Writes a number so that it parses back to the same `f64`: plain decimal notation for
 /// `1e-5 ≤ |v| < 1e15` (and 0), exponent notation otherwise, `NaN`, `inf`, `-inf`.
-fn write_number(out: &mut impl Write, v: f64) -> std::io::Result<()> {
+fn write_number(out: &mut (impl Write + ?Sized), v: f64) -> std::io::Result<()> {
     if v.is_nan() {
         out.write_all(b"NaN")
     } else if v.is_infinite() {
@@ -105,8 +109,7 @@ pub fn write_csv(record: &RunRecord, path: &Path) -> Result<(), OutputError> {
             });
         }
     }
-    let mut out = create(path)?;
-    let write = |out: &mut BufWriter<File>| -> std::io::Result<()> {
+    let write = |out: &mut dyn Write| -> std::io::Result<()> {
         out.write_all(b"t")?;
         for name in record.columns.keys() {
             write!(out, ",{}", csv_field(name))?;
@@ -123,7 +126,7 @@ pub fn write_csv(record: &RunRecord, path: &Path) -> Result<(), OutputError> {
         }
         out.flush()
     };
-    write(&mut out).map_err(io_error(path))
+    create(path, write)
 }
 
 /// A column name as a CSV field (quoted if it holds a comma, a quote or a line break).
@@ -177,11 +180,10 @@ pub fn write_metrics_json(record: &RunRecord, path: &Path) -> Result<(), OutputE
         path: path.to_path_buf(),
         source,
     })?;
-    let mut out = create(path)?;
-    out.write_all(text.as_bytes())
-        .and_then(|()| out.write_all(b"\n"))
-        .and_then(|()| out.flush())
-        .map_err(io_error(path))
+    create(path, |out| {
+        out.write_all(text.as_bytes())?;
+        out.write_all(b"\n")
+    })
 }
 
 /// A metric for a table: four significant digits, exponent notation outside
