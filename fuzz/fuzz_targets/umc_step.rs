@@ -106,7 +106,7 @@ fuzz_target!(|data: &[u8]| {
             1 => n + 1,
             _ => n,
         };
-        let mut vec = |b: &mut Bytes, scale: f64| {
+        let vec = |b: &mut Bytes, scale: f64| {
             let l = len(b, n);
             (0..l).map(|_| b.num(scale)).collect::<Vec<f64>>()
         };
