@@ -101,7 +101,17 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     // Lengths, finiteness and the ranges that keep the results finite.
     chain
         .check_coordinates(&q, Some(&qd))
-        .map_err(|e| CliError(format!("chain '{base}' -> '{tip}': {e}")))?;
+        .map_err(|e| match e {
+            ucm_kinematics::ModelError::WrongLength {
+                what,
+                len,
+                dof,
+                joints,
+            } => CliError(format!(
+                "--{what} has {len} values, chain '{base}' -> '{tip}' has {dof} joints ({joints})"
+            )),
+            e => CliError(format!("chain '{base}' -> '{tip}': {e}")),
+        })?;
     let mut jac = DMatrix::zeros(6, n);
     let pose = chain.forward(&q, &mut jac);
     let r = pose.rotation.matrix();

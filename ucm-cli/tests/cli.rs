@@ -263,6 +263,8 @@ fn every_malformed_file_fails_cleanly() {
         }
         n += 1;
         let p = path.display().to_string();
+        // --strict: the files that load under the loading policy (missing limit, triangle
+        // inequality, inapplicable mimic) load with a warning, which --strict refuses.
         fails_with(
             &[
                 "kinematics",
@@ -273,6 +275,7 @@ fn every_malformed_file_fails_cleanly() {
                 "tip",
                 "--q",
                 "0,0",
+                "--strict",
             ],
             &[&name],
         );
