@@ -8,8 +8,8 @@
 
 use libfuzzer_sys::fuzz_target;
 use ucm_core::{
-    ConstantInertia, ConvergenceLaw, Discretization, ForceSource, JointSpace, TaskAlpha,
-    TickInput, Umc, UmcParams,
+    ConstantInertia, ConvergenceLaw, Discretization, ForceSource, JointSpace, TaskAlpha, TickInput,
+    Umc, UmcParams,
 };
 
 struct Bytes<'a>(&'a [u8]);
@@ -49,7 +49,11 @@ impl Bytes<'_> {
     }
     fn pos(&mut self, typical: f64) -> f64 {
         let v = self.num(typical);
-        if self.byte() % 8 == 0 { v } else { v.abs().max(1e-3 * typical) }
+        if self.byte() % 8 == 0 {
+            v
+        } else {
+            v.abs().max(1e-3 * typical)
+        }
     }
 }
 
@@ -119,7 +123,11 @@ fuzz_target!(|data: &[u8]| {
         let f_neg: Vec<f64> = vec(&mut b, 10.0).iter().map(|v| -v.abs()).collect();
         let force = vec(&mut b, 10.0);
         let give_force = (b.byte() % 4 != 0) ^ observer;
-        let dt = if b.byte() % 8 == 0 { b.num(1e-3) } else { umc.params().dt };
+        let dt = if b.byte() % 8 == 0 {
+            b.num(1e-3)
+        } else {
+            umc.params().dt
+        };
         let input = TickInput {
             q: &q,
             qd: &qd,
