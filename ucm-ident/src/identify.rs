@@ -785,7 +785,7 @@ pub fn identify_per_joint(
         Some(m) => {
             let a = nalgebra::DMatrix::from_fn(n, n, |i, j| m[i][j]);
             let e = a.symmetric_eigenvalues().min();
-            if !(e > 0.0) {
+            if e.is_nan() || e <= 0.0 {
                 return Err(IdentError::InvalidModel(format!(
                     "the identified coupled inertia matrix is not positive definite (smallest eigenvalue {e:.3e}); excite the joints' accelerations more independently, or identify without --coupled"
                 )));

@@ -286,12 +286,12 @@ impl SerialChain {
                 Motion::Revolute => MAX_JOINT_ANGLE,
                 Motion::Prismatic => MAX_LENGTH,
             };
-            if !(qe.abs() <= max) {
+            if qe.is_nan() || qe.abs() > max {
                 return Err(bad(e, "position", q[e.src], max));
             }
             if let Some(qd) = qd {
                 let v = e.multiplier * qd[e.src];
-                if !(v.abs() <= MAX_JOINT_SPEED) {
+                if v.is_nan() || v.abs() > MAX_JOINT_SPEED {
                     return Err(bad(e, "velocity", qd[e.src], MAX_JOINT_SPEED));
                 }
             }

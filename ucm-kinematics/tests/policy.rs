@@ -303,7 +303,7 @@ fn inertia_without_mass_is_kept() {
     };
     let m0 = UrdfModel::from_str(&with(0.0)).unwrap();
     let m1 = UrdfModel::from_str(&with(0.25)).unwrap();
-    assert!(matches!(&m1.warnings()[..], [Warning::InertiaWithoutMass { link }] if link == "disc"));
+    assert!(matches!(m1.warnings(), [Warning::InertiaWithoutMass { link }] if link == "disc"));
     let (a0, a1) = (
         evaluate(&m0, "base", "tip").unwrap(),
         evaluate(&m1, "base", "tip").unwrap(),
