@@ -95,9 +95,10 @@ fuzz_target!(|data: &[u8]| {
             bandwidth: b.pos(500.0),
         };
     }
-    let Ok(mut umc) = Umc::new(JointSpace { dof: n }, ConstantInertia::diagonal(&mass), p) else {
+    let Ok(umc) = Umc::new(JointSpace { dof: n }, ConstantInertia::diagonal(&mass), p) else {
         return;
     };
+    let mut state = umc.new_state();
     let mut out = umc.new_output();
     let ticks = 1 + (b.byte() % 64) as usize;
     for _ in 0..ticks {
@@ -139,7 +140,7 @@ fuzz_target!(|data: &[u8]| {
             force: give_force.then_some(&force[..]),
             dt,
         };
-        let _ = umc.step(&input, &mut out);
+        let _ = umc.step(&mut state, &input, &mut out);
         assert!(
             out.torque.iter().all(|t| t.is_finite()),
             "non-finite torque {:?}",
