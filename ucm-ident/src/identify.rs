@@ -784,8 +784,10 @@ pub fn identify_per_joint(
     let min_eig = match &inertia_matrix {
         Some(m) => {
             let a = nalgebra::DMatrix::from_fn(n, n, |i, j| m[i][j]);
-            let e = a.symmetric_eigenvalues().min();
-            if e.is_nan() || e <= 0.0 {
+            let e = a.clone().symmetric_eigenvalues().min();
+            // Cholesky too: what `IdentifiedModel::load` checks (a tiny positive eigenvalue
+            // can still fail it).
+            if e.is_nan() || e <= 0.0 || a.cholesky().is_none() {
                 return Err(IdentError::InvalidModel(format!(
                     "the identified coupled inertia matrix is not positive definite (smallest eigenvalue {e:.3e}); excite the joints' accelerations more independently, or identify without --coupled"
                 )));
@@ -810,7 +812,7 @@ pub fn identify_per_joint(
         options: *options,
         min_inertia_eigenvalue: min_eig,
     };
-    Ok(IdentifiedModel::new(
+    let model = IdentifiedModel::new(
         joint_names,
         options.coulomb_threshold,
         ModelKind::PerJoint {
@@ -818,7 +820,10 @@ pub fn identify_per_joint(
             joints,
         },
         fit,
-    ))
+    );
+    // Never return a model that `IdentifiedModel::load` would refuse.
+    model.validate()?;
+    Ok(model)
 }
 
 /// Identifies the base parameters of `setup`'s chain from prepared samples.
