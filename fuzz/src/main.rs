@@ -264,13 +264,14 @@ fn target(data: &[u8], rng_seed: u64) -> String {
             label.push_str(":nonfinite-fk");
         }
         match ChainDynamics::new(&model, &chain) {
-            Ok(mut dynamics) => {
+            Ok(dynamics) => {
+                let mut dynamics_data = dynamics.new_data();
                 let mut a = DMatrix::zeros(n, n);
-                dynamics.mass_matrix(&q, &mut a);
+                dynamics.mass_matrix(&mut dynamics_data, &q, &mut a);
                 let mut tau = vec![0.0; n];
-                dynamics.gravity_torque(&q, &mut tau);
+                dynamics.gravity_torque(&mut dynamics_data, &q, &mut tau);
                 let qd = vec![0.5; n];
-                dynamics.bias(&q, &qd, &mut tau);
+                dynamics.bias(&mut dynamics_data, &q, &qd, &mut tau);
                 if !a.iter().all(|v| v.is_finite()) {
                     label.push_str(":nonfinite-m");
                 }

@@ -109,17 +109,18 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         ("jacobian", matrix_rows(&jac)),
     ];
     if !args.no_dynamics {
-        let mut dynamics = ChainDynamics::new(&model, &chain).map_err(|e| {
+        let dynamics = ChainDynamics::new(&model, &chain).map_err(|e| {
             CliError(format!(
                 "{file}: {e}; use --no-dynamics for kinematics only"
             ))
         })?;
+        let mut dynamics_data = dynamics.new_data();
         let mut a = DMatrix::zeros(n, n);
-        dynamics.mass_matrix(&q, &mut a);
+        dynamics.mass_matrix(&mut dynamics_data, &q, &mut a);
         let mut g = vec![0.0; n];
-        dynamics.gravity_torque(&q, &mut g);
+        dynamics.gravity_torque(&mut dynamics_data, &q, &mut g);
         let mut b = vec![0.0; n];
-        dynamics.bias(&q, &qd, &mut b);
+        dynamics.bias(&mut dynamics_data, &q, &qd, &mut b);
         fields.push(("mass_matrix", matrix_rows(&a)));
         fields.push(("gravity", json!(g)));
         fields.push(("bias", json!(b)));

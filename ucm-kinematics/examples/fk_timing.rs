@@ -28,7 +28,8 @@ fn main() {
     );
     let model = UrdfModel::from_file(path).expect("panda.urdf");
     let chain = SerialChain::new(&model, "panda_link0", "panda_link8").expect("chain");
-    let mut dynamics = ChainDynamics::new(&model, &chain).expect("dynamics");
+    let dynamics = ChainDynamics::new(&model, &chain).expect("dynamics");
+    let mut dynamics_data = dynamics.new_data();
     let q0 = [0.1, -0.5, 0.3, -1.8, 0.2, 1.4, -0.6];
     let qd = [0.1; 7];
     let mut jac = DMatrix::zeros(6, 7);
@@ -53,11 +54,11 @@ fn main() {
         sink += arm.end_transform().translation.x + j[(0, 0)];
     });
     let crba = best(5_000, |i| {
-        dynamics.mass_matrix(black_box(&at(i)), &mut a);
+        dynamics.mass_matrix(&mut dynamics_data, black_box(&at(i)), &mut a);
         sink += a[(0, 0)];
     });
     let rnea = best(5_000, |i| {
-        dynamics.bias(black_box(&at(i)), &qd, &mut b);
+        dynamics.bias(&mut dynamics_data, black_box(&at(i)), &qd, &mut b);
         sink += b[0];
     });
 

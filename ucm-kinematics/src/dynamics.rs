@@ -1,6 +1,9 @@
 //! Rigid-body dynamics of a [`SerialChain`] from the URDF inertials: RNEA for the bias and
-//! gravity torques, CRBA for the mass matrix, forward dynamics for simulation. Everything is
-//! allocation-free after construction (scratch buffers live in [`ChainDynamics`]).
+//! gravity torques, CRBA for the mass matrix, forward dynamics for simulation.
+//!
+//! Model and data apart, as in Pinocchio: [`ChainDynamics`] is the immutable model (never
+//! modified by an algorithm), [`DynamicsData`] the buffers an algorithm works in, made once by
+//! [`ChainDynamics::new_data`]. Every query is allocation-free.
 //!
 //! Equation of motion (paper (1)), with `F_e` the force the robot exerts on the environment:
 //!
@@ -57,36 +60,78 @@ struct Body {
     inertia: Matrix3<f64>,
 }
 
-/// Per-element scratch of one evaluation.
+/// Per-element quantities of one evaluation, in base-frame axes.
 #[derive(Clone, Copy, Debug, Default)]
-struct Scratch {
-    z: Vector3<f64>,
+struct BodyState {
+    /// Rotation of the element frame after its joint's motion (columns: its axes in base axes).
+    r: Matrix3<f64>,
+    /// Origin of the element frame, m.
     o: Vector3<f64>,
-    com: Vector3<f64>,
-    inertia: Matrix3<f64>,
-    omega: Vector3<f64>,
-    domega: Vector3<f64>,
-    acc: Vector3<f64>,
+    /// Joint axis `z_i` (unit).
+    z: Vector3<f64>,
+    /// Centre of mass relative to `o`, m.
+    rc: Vector3<f64>,
+    /// Motion subspace $S_i = (s_\omega, s_v)$ at the base origin (CRBA).
+    s_w: Vector3<f64>,
+    s_v: Vector3<f64>,
+    /// Net force on the body (RNEA forward pass), N.
     force: Vector3<f64>,
+    /// Net moment on the body about `o` (RNEA forward pass), N·m.
     moment: Vector3<f64>,
 }
 
-/// Rigid-body dynamics of a serial chain.
+/// The working memory of [`ChainDynamics`]' algorithms, as Pinocchio's `Data` is to its
+/// `Model`: per-body frames, velocities and forces, and the factor of `A(q)` for forward
+/// dynamics. Made once by [`ChainDynamics::new_data`] (the only allocation) and passed as
+/// `&mut` to every query, so one model serves any number of simulations or controllers.
+///
+/// The values left in it after a query are not part of the API.
+#[derive(Clone, Debug)]
+pub struct DynamicsData {
+    bodies: Vec<BodyState>,
+    chol: DMatrix<f64>,
+    rhs: Vec<f64>,
+}
+
+impl DynamicsData {
+    /// Number of moving bodies it is sized for.
+    pub fn bodies(&self) -> usize {
+        self.bodies.len()
+    }
+}
+
+/// Rigid-body dynamics of a serial chain: the immutable model (bodies, joint structure,
+/// gravity). The algorithms take `&self` and a [`DynamicsData`] for their buffers.
 ///
 /// One body per moving element of the chain (actuated or mimic joint), carrying the inertial
 /// of the joint's child link plus everything rigidly attached to it (fixed joints, and with
 /// [`OffChainBodies::Locked`] the locked off-chain subtrees). Links rigid with the base do
 /// not move and do not count. Mimic joints are folded as in the kinematics.
+///
+/// ```
+/// # use ucm_kinematics::{ChainDynamics, SerialChain, UrdfModel};
+/// # let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../ucm-robots/models/panda.urdf");
+/// let model = UrdfModel::from_file(path)?;
+/// let chain = SerialChain::new(&model, "panda_link0", "panda_link8")?;
+/// let dynamics = ChainDynamics::new(&model, &chain)?; // the model, immutable
+/// let mut data = dynamics.new_data(); // the buffers: the only allocation
+/// let mut a = nalgebra::DMatrix::zeros(7, 7);
+/// let mut g = [0.0; 7];
+/// dynamics.mass_matrix(&mut data, &[0.0; 7], &mut a);
+/// dynamics.gravity_torque(&mut data, &[0.0; 7], &mut g);
+/// assert!(a[(0, 0)] > 0.0);
+/// # Ok::<(), ucm_kinematics::ModelError>(())
+/// ```
 #[derive(Clone, Debug)]
 pub struct ChainDynamics {
     elements: Vec<Element>,
     bodies: Vec<Body>,
     joint_dynamics: Vec<JointDynamics>,
     gravity: Vector3<f64>,
-    scratch: Vec<Scratch>,
-    chol: DMatrix<f64>,
-    rhs: Vec<f64>,
     n: usize,
+    /// Element `i` drives column `i` with multiplier 1 (no mimic joint on the chain): the
+    /// CRBA writes every entry of `A` once instead of accumulating.
+    direct: bool,
 }
 
 /// Accumulates mass, first moment and rotational inertia about the body-frame origin.
@@ -128,8 +173,32 @@ impl Accum {
 }
 
 /// `m (|c|² 1 − c cᵀ)`.
+#[inline(always)]
 fn parallel_axis(m: f64, c: &Vector3<f64>) -> Matrix3<f64> {
-    (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * m
+    let (x, y, z) = (c.x, c.y, c.z);
+    let (mx, my, mz) = (m * x, m * y, m * z);
+    let (xy, xz, yz) = (-mx * y, -mx * z, -my * z);
+    Matrix3::new(
+        my * y + mz * z,
+        xy,
+        xz,
+        xy,
+        mx * x + mz * z,
+        yz,
+        xz,
+        yz,
+        mx * x + my * y,
+    )
+}
+
+/// `R I Rᵀ` for a symmetric `I`, computing the six distinct entries only.
+#[inline(always)]
+fn rotate_inertia(r: &Matrix3<f64>, i: &Matrix3<f64>) -> Matrix3<f64> {
+    let t = r * i;
+    let e =
+        |a: usize, b: usize| t[(a, 0)] * r[(b, 0)] + t[(a, 1)] * r[(b, 1)] + t[(a, 2)] * r[(b, 2)];
+    let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
+    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
 }
 
 impl ChainDynamics {
@@ -186,16 +255,29 @@ impl ChainDynamics {
             }
         }
         let n = chain.dof();
+        let direct = chain.elements.len() == n
+            && chain
+                .elements
+                .iter()
+                .enumerate()
+                .all(|(i, e)| e.src == i && e.multiplier == 1.0);
         Ok(Self {
             elements: chain.elements.clone(),
             bodies,
             joint_dynamics: chain.actuated.iter().map(|&j| joints[j].dynamics).collect(),
             gravity: options.gravity,
-            scratch: vec![Scratch::default(); nb],
-            chol: DMatrix::zeros(n, n),
-            rhs: vec![0.0; n],
             n,
+            direct,
         })
+    }
+
+    /// The buffers for this model's queries (the only allocation; at set-up).
+    pub fn new_data(&self) -> DynamicsData {
+        DynamicsData {
+            bodies: vec![BodyState::default(); self.elements.len()],
+            chol: DMatrix::zeros(self.n, self.n),
+            rhs: vec![0.0; self.n],
+        }
     }
 
     /// Number of actuated joints `n`.
@@ -208,7 +290,8 @@ impl ChainDynamics {
         self.gravity
     }
 
-    /// Sets gravity in base axes, m/s² (default `[0, 0, −9.81]`).
+    /// Sets gravity in base axes, m/s² (default `[0, 0, −9.81]`). A change of the model:
+    /// at set-up, not in the loop.
     pub fn set_gravity(&mut self, gravity: Vector3<f64>) {
         self.gravity = gravity;
     }
@@ -226,15 +309,16 @@ impl ChainDynamics {
     /// Centre of mass of the moving bodies at `q`, in the base frame, m.
     ///
     /// # Panics
-    /// If `q.len() != n`.
+    /// If `q.len() != n` or `data` was made for another model.
     #[track_caller]
-    pub fn center_of_mass(&mut self, q: &[f64]) -> Vector3<f64> {
+    pub fn center_of_mass(&self, data: &mut DynamicsData, q: &[f64]) -> Vector3<f64> {
         self.check(q, "q");
-        self.kinematic_pass(q);
+        self.check_data(data);
+        self.kinematic_pass(&mut data.bodies, q);
         let mut h = Vector3::zeros();
         let mut m = 0.0;
-        for (s, b) in self.scratch.iter().zip(&self.bodies) {
-            h += s.com * b.mass;
+        for (s, b) in data.bodies.iter().zip(&self.bodies) {
+            h += (s.o + s.rc) * b.mass;
             m += b.mass;
         }
         h / m
@@ -245,184 +329,234 @@ impl ChainDynamics {
         assert_eq!(v.len(), self.n, "{what} has the wrong length");
     }
 
-    /// Positions, axes and world inertias of every body at `q`.
-    fn kinematic_pass(&mut self, q: &[f64]) {
+    #[track_caller]
+    fn check_data(&self, data: &DynamicsData) {
+        assert!(
+            data.bodies.len() == self.elements.len() && data.rhs.len() == self.n,
+            "DynamicsData made for another model"
+        );
+    }
+
+    /// Frames, axes and centres of mass of every body at `q`.
+    #[inline]
+    fn kinematic_pass(&self, st: &mut [BodyState], q: &[f64]) {
         let mut r = Matrix3::identity();
         let mut p = Vector3::zeros();
-        for ((e, s), b) in self
-            .elements
-            .iter()
-            .zip(&mut self.scratch)
-            .zip(&self.bodies)
-        {
+        for ((e, s), b) in self.elements.iter().zip(st.iter_mut()).zip(&self.bodies) {
             let qe = e.multiplier * q[e.src] + e.offset;
             s.z = advance(e, qe, &mut r, &mut p);
+            s.r = r;
             s.o = p;
-            s.com = p + r * b.com;
-            s.inertia = r * b.inertia * r.transpose();
+            s.rc = r * b.com;
         }
     }
 
-    /// Recursive Newton-Euler: `τ = A(q) q̈ + b(q, q̇) + g(q)` (no contact force). With
-    /// `qdd = None`, `q̈ = 0`.
-    fn rnea_inner(&mut self, q: &[f64], qd: Option<&[f64]>, qdd: Option<&[f64]>, tau: &mut [f64]) {
-        self.kinematic_pass(q);
+    /// Recursive Newton-Euler after [`kinematic_pass`](Self::kinematic_pass):
+    /// `τ = A(q) q̈ + b(q, q̇) + g(q)` (no contact force), in base axes, with every body's
+    /// velocity and acceleration at its frame origin. `None` stands for a zero vector.
+    #[inline]
+    fn rnea_passes(
+        &self,
+        st: &mut [BodyState],
+        qd: Option<&[f64]>,
+        qdd: Option<&[f64]>,
+        tau: &mut [f64],
+    ) {
         let mut omega = Vector3::zeros();
         let mut domega = Vector3::zeros();
         // The base accelerates upwards at −g: gravity for free.
         let mut acc = -self.gravity;
         let mut prev_o = Vector3::zeros();
-        for ((e, s), b) in self
-            .elements
-            .iter()
-            .zip(&mut self.scratch)
-            .zip(&self.bodies)
-        {
+        for ((e, s), b) in self.elements.iter().zip(st.iter_mut()).zip(&self.bodies) {
             let qde = qd.map_or(0.0, |v| e.multiplier * v[e.src]);
             let qdde = qdd.map_or(0.0, |v| e.multiplier * v[e.src]);
+            let d = s.o - prev_o;
+            acc += domega.cross(&d) + omega.cross(&omega.cross(&d));
             match e.motion {
                 Motion::Revolute => {
-                    let d = s.o - prev_o;
-                    acc += domega.cross(&d) + omega.cross(&omega.cross(&d));
                     let wz = s.z * qde;
                     domega += s.z * qdde + omega.cross(&wz);
                     omega += wz;
                 }
                 Motion::Prismatic => {
-                    let d = s.o - prev_o;
-                    acc += domega.cross(&d)
-                        + omega.cross(&omega.cross(&d))
-                        + omega.cross(&s.z) * (2.0 * qde)
-                        + s.z * qdde;
+                    acc += omega.cross(&s.z) * (2.0 * qde) + s.z * qdde;
                 }
             }
-            s.omega = omega;
-            s.domega = domega;
-            s.acc = acc;
-            let rc = s.com - s.o;
-            let a_c = acc + domega.cross(&rc) + omega.cross(&omega.cross(&rc));
-            s.force = a_c * b.mass;
-            s.moment = s.inertia * domega + omega.cross(&(s.inertia * omega)) + rc.cross(&s.force);
+            let a_c = acc + domega.cross(&s.rc) + omega.cross(&omega.cross(&s.rc));
+            let force = a_c * b.mass;
+            // Euler's equation about the centre of mass, in body axes (no world inertia).
+            let w_l = s.r.tr_mul(&omega);
+            let dw_l = s.r.tr_mul(&domega);
+            let n_l = b.inertia * dw_l + w_l.cross(&(b.inertia * w_l));
+            s.force = force;
+            s.moment = s.r * n_l + s.rc.cross(&force);
             prev_o = s.o;
         }
-        tau.fill(0.0);
+        if !self.direct {
+            tau.fill(0.0);
+        }
         let mut f_next = Vector3::zeros();
         let mut n_next = Vector3::zeros();
         let mut o_next = Vector3::zeros();
-        for (e, s) in self.elements.iter().zip(&self.scratch).rev() {
+        for (e, s) in self.elements.iter().zip(st.iter()).rev() {
             let f = s.force + f_next;
             let n = s.moment + n_next + (o_next - s.o).cross(&f_next);
             let t = match e.motion {
                 Motion::Revolute => s.z.dot(&n),
                 Motion::Prismatic => s.z.dot(&f),
             };
-            tau[e.src] += e.multiplier * t;
+            if self.direct {
+                tau[e.src] = t;
+            } else {
+                tau[e.src] += e.multiplier * t;
+            }
             f_next = f;
             n_next = n;
             o_next = s.o;
         }
     }
 
-    /// Inverse dynamics `τ = A(q) q̈ + b(q, q̇) + g(q)` (N·m or N), allocation-free.
+    /// Composite rigid body algorithm after [`kinematic_pass`](Self::kinematic_pass).
+    /// `a` is `n × n` column-major.
+    #[inline]
+    fn crba_passes(&self, st: &mut [BodyState], a: &mut [f64]) {
+        let n = self.n;
+        for (e, s) in self.elements.iter().zip(st.iter_mut()) {
+            (s.s_w, s.s_v) = match e.motion {
+                Motion::Revolute => (s.z, s.o.cross(&s.z)),
+                Motion::Prismatic => (Vector3::zeros(), s.z),
+            };
+        }
+        if !self.direct {
+            a.fill(0.0);
+        }
+        // Composite of bodies j.. about the base origin: mass, first moment, inertia.
+        let mut mass = 0.0;
+        let mut h = Vector3::zeros();
+        let mut io = Matrix3::zeros();
+        for j in (0..self.elements.len()).rev() {
+            let (sj, bj) = (&st[j], &self.bodies[j]);
+            let c = sj.o + sj.rc;
+            mass += bj.mass;
+            h += c * bj.mass;
+            io += rotate_inertia(&sj.r, &bj.inertia) + parallel_axis(bj.mass, &c);
+            let (w, v) = (sj.s_w, sj.s_v);
+            // Momentum of composite j under the unit motion S_j: F_j = I^C_j S_j.
+            let lin = v * mass + w.cross(&h);
+            let ang = io * w + h.cross(&v);
+            if self.direct {
+                for (i, si) in st[..=j].iter().enumerate() {
+                    let val = si.s_w.dot(&ang) + si.s_v.dot(&lin);
+                    a[j * n + i] = val;
+                    a[i * n + j] = val;
+                }
+            } else {
+                let ej = &self.elements[j];
+                for (i, (ei, si)) in self.elements[..=j].iter().zip(&st[..=j]).enumerate() {
+                    let val = si.s_w.dot(&ang) + si.s_v.dot(&lin);
+                    let scaled = ei.multiplier * ej.multiplier * val;
+                    a[ej.src * n + ei.src] += scaled;
+                    if i != j {
+                        a[ei.src * n + ej.src] += scaled;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Inverse dynamics (RNEA) `τ = A(q) q̈ + b(q, q̇) + g(q)` (N·m or N), allocation-free.
     ///
     /// # Panics
-    /// If a slice is not of length `n`.
+    /// If a slice is not of length `n` or `data` was made for another model.
     #[track_caller]
-    pub fn inverse_dynamics(&mut self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) {
+    pub fn inverse_dynamics(
+        &self,
+        data: &mut DynamicsData,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        tau: &mut [f64],
+    ) {
         self.check(q, "q");
         self.check(qd, "qd");
         self.check(qdd, "qdd");
         self.check(tau, "tau");
-        self.rnea_inner(q, Some(qd), Some(qdd), tau);
+        self.check_data(data);
+        self.kinematic_pass(&mut data.bodies, q);
+        self.rnea_passes(&mut data.bodies, Some(qd), Some(qdd), tau);
     }
 
     /// `bias(q, q̇) = b(q, q̇) + g(q)`: Coriolis, centrifugal and gravity torques (N·m or N),
     /// i.e. the RNEA at `q̈ = 0`.
     ///
     /// # Panics
-    /// If a slice is not of length `n`.
+    /// If a slice is not of length `n` or `data` was made for another model.
     #[track_caller]
-    pub fn bias(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
+    pub fn bias(&self, data: &mut DynamicsData, q: &[f64], qd: &[f64], out: &mut [f64]) {
         self.check(q, "q");
         self.check(qd, "qd");
         self.check(out, "out");
-        self.rnea_inner(q, Some(qd), None, out);
+        self.check_data(data);
+        self.kinematic_pass(&mut data.bodies, q);
+        self.rnea_passes(&mut data.bodies, Some(qd), None, out);
     }
 
     /// Gravity torques `g(q)` (N·m or N).
     ///
     /// # Panics
-    /// If a slice is not of length `n`.
+    /// If a slice is not of length `n` or `data` was made for another model.
     #[track_caller]
-    pub fn gravity_torque(&mut self, q: &[f64], out: &mut [f64]) {
+    pub fn gravity_torque(&self, data: &mut DynamicsData, q: &[f64], out: &mut [f64]) {
         self.check(q, "q");
         self.check(out, "out");
-        self.rnea_inner(q, None, None, out);
+        self.check_data(data);
+        self.kinematic_pass(&mut data.bodies, q);
+        self.rnea_passes(&mut data.bodies, None, None, out);
     }
 
     /// The joint-space mass matrix `A(q)` (`n × n`, kg·m² / kg), by the composite rigid body
-    /// algorithm; exactly symmetric.
+    /// algorithm; exactly symmetric (every entry is written).
     ///
     /// With spatial motion vectors at the base origin, $S_i = (z_i, o_i \times z_i)$
     /// (revolute) or $(0, z_i)$ (prismatic), and the composite inertia $I^C_j$ of bodies
     /// $j..$: $A_{ij} = S_i^T I^C_j S_j$ for $i \le j$.
     ///
     /// # Panics
-    /// If `q.len() != n` or `a` is not `n × n`.
+    /// If `q.len() != n`, `a` is not `n × n`, or `data` was made for another model.
     #[track_caller]
-    pub fn mass_matrix(&mut self, q: &[f64], a: &mut DMatrix<f64>) {
+    pub fn mass_matrix(&self, data: &mut DynamicsData, q: &[f64], a: &mut DMatrix<f64>) {
         self.check(q, "q");
         assert_eq!(a.shape(), (self.n, self.n), "a must be n x n");
-        self.kinematic_pass(q);
-        a.fill(0.0);
-        let motion = |e: &Element, s: &Scratch| match e.motion {
-            Motion::Revolute => (s.z, s.o.cross(&s.z)),
-            Motion::Prismatic => (Vector3::zeros(), s.z),
-        };
-        let mut mass = 0.0;
-        let mut h = Vector3::zeros();
-        let mut io = Matrix3::zeros();
-        for j in (0..self.elements.len()).rev() {
-            let (ej, sj, bj) = (&self.elements[j], &self.scratch[j], &self.bodies[j]);
-            mass += bj.mass;
-            h += sj.com * bj.mass;
-            io += sj.inertia + parallel_axis(bj.mass, &sj.com);
-            let (w, v) = motion(ej, sj);
-            // Momentum of composite j under the unit motion S_j.
-            let lin = v * mass + w.cross(&h);
-            let ang = io * w + h.cross(&v);
-            for i in 0..=j {
-                let (ei, si) = (&self.elements[i], &self.scratch[i]);
-                let (wi, vi) = motion(ei, si);
-                let val = wi.dot(&ang) + vi.dot(&lin);
-                let scaled = ei.multiplier * ej.multiplier * val;
-                a[(ei.src, ej.src)] += scaled;
-                if i != j {
-                    a[(ej.src, ei.src)] += scaled;
-                }
-            }
-        }
+        self.check_data(data);
+        self.kinematic_pass(&mut data.bodies, q);
+        self.crba_passes(&mut data.bodies, a.as_mut_slice());
     }
 
-    /// Forward dynamics $\ddot q = A^{-1}(\tau - b - g)$ (no contact), allocation-free.
+    /// Forward dynamics $\ddot q = A^{-1}(\tau - b - g)$ (no contact), allocation-free (one
+    /// kinematic pass shared by the RNEA and the CRBA).
     ///
     /// # Panics
-    /// If a slice is not of length `n`.
+    /// If a slice is not of length `n` or `data` was made for another model.
     #[track_caller]
     pub fn forward_dynamics(
-        &mut self,
+        &self,
+        data: &mut DynamicsData,
         q: &[f64],
         qd: &[f64],
         tau: &[f64],
         qdd: &mut [f64],
     ) -> Result<(), DynamicsFault> {
+        self.check(q, "q");
+        self.check(qd, "qd");
         self.check(tau, "tau");
         self.check(qdd, "qdd");
-        self.bias(q, qd, qdd);
+        self.check_data(data);
+        self.kinematic_pass(&mut data.bodies, q);
+        self.rnea_passes(&mut data.bodies, Some(qd), None, qdd);
         for (x, t) in qdd.iter_mut().zip(tau) {
             *x = t - *x;
         }
-        self.solve_mass(q, qdd)
+        self.solve_mass(data, qdd)
     }
 
     /// Forward dynamics with a contact force,
@@ -432,10 +566,13 @@ impl ChainDynamics {
     /// convention). Allocation-free.
     ///
     /// # Panics
-    /// If a slice is not of length `n`, or `jacobian` is not `f_ext.len() × n`.
+    /// If a slice is not of length `n`, `jacobian` is not `f_ext.len() × n`, or `data` was
+    /// made for another model.
     #[track_caller]
+    #[allow(clippy::too_many_arguments)]
     pub fn forward_dynamics_with_contact(
-        &mut self,
+        &self,
+        data: &mut DynamicsData,
         q: &[f64],
         qd: &[f64],
         tau: &[f64],
@@ -448,9 +585,13 @@ impl ChainDynamics {
             (f_ext.len(), self.n),
             "jacobian must be m x n"
         );
+        self.check(q, "q");
+        self.check(qd, "qd");
         self.check(tau, "tau");
         self.check(qdd, "qdd");
-        self.bias(q, qd, qdd);
+        self.check_data(data);
+        self.kinematic_pass(&mut data.bodies, q);
+        self.rnea_passes(&mut data.bodies, Some(qd), None, qdd);
         for c in 0..self.n {
             let mut jt_f = 0.0;
             for (r, f) in f_ext.iter().enumerate() {
@@ -458,16 +599,14 @@ impl ChainDynamics {
             }
             qdd[c] = tau[c] - qdd[c] - jt_f;
         }
-        self.solve_mass(q, qdd)
+        self.solve_mass(data, qdd)
     }
 
-    /// Overwrites `b` with `A(q)⁻¹ b` (in-place Cholesky on owned scratch).
-    fn solve_mass(&mut self, q: &[f64], b: &mut [f64]) -> Result<(), DynamicsFault> {
-        let mut a = core::mem::replace(&mut self.chol, DMatrix::zeros(0, 0));
-        self.mass_matrix(q, &mut a);
-        let res = cholesky_solve(&mut a, b, &mut self.rhs);
-        self.chol = a;
-        res
+    /// Overwrites `b` with `A(q)⁻¹ b`, `q` being the configuration of the last kinematic
+    /// pass (in-place Cholesky on the data's buffer).
+    fn solve_mass(&self, data: &mut DynamicsData, b: &mut [f64]) -> Result<(), DynamicsFault> {
+        self.crba_passes(&mut data.bodies, data.chol.as_mut_slice());
+        cholesky_solve(&mut data.chol, b, &mut data.rhs)
     }
 
     /// Viscous and Coulomb friction of the actuated joints from the URDF `<dynamics>`:
@@ -480,16 +619,35 @@ impl ChainDynamics {
         self.check(qd, "qd");
         self.check(out, "out");
         for ((o, v), d) in out.iter_mut().zip(qd).zip(&self.joint_dynamics) {
-            let sign = if *v > 0.0 {
-                1.0
-            } else if *v < 0.0 {
-                -1.0
-            } else {
-                0.0
-            };
-            *o = d.damping * v + d.friction * sign;
+            *o = friction(d, *v);
         }
     }
+
+    /// The model torque of [`ModelTorque`]:
+    /// `out = b(q, q̇) + g(q) + damping ∘ q̇ + friction ∘ sign(q̇)` (N·m or N).
+    ///
+    /// # Panics
+    /// If a slice is not of length `n` or `data` was made for another model.
+    #[track_caller]
+    pub fn model_torque(&self, data: &mut DynamicsData, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        self.bias(data, q, qd, out);
+        for ((o, v), d) in out.iter_mut().zip(qd).zip(&self.joint_dynamics) {
+            *o += friction(d, *v);
+        }
+    }
+}
+
+/// `damping q̇ + friction sign(q̇)`, `sign(0) = 0`.
+#[inline]
+fn friction(d: &JointDynamics, v: f64) -> f64 {
+    let sign = if v > 0.0 {
+        1.0
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        0.0
+    };
+    d.damping * v + d.friction * sign
 }
 
 /// In-place `L Lᵀ` factorisation of `a` (lower triangle used) and solve of `a x = b`.
@@ -531,31 +689,48 @@ fn cholesky_solve(a: &mut DMatrix<f64>, b: &mut [f64], y: &mut [f64]) -> Result<
     Ok(())
 }
 
-/// [`NominalInertia`] from the model: `A_n(q) = A(q)` of [`ChainDynamics::mass_matrix`].
+/// [`NominalInertia`] from the model: `A_n(q) = A(q)` of [`ChainDynamics::mass_matrix`],
+/// with its own [`DynamicsData`].
 #[derive(Clone, Debug)]
-pub struct ModelInertia(pub ChainDynamics);
+pub struct ModelInertia {
+    dynamics: ChainDynamics,
+    data: DynamicsData,
+}
+
+impl ModelInertia {
+    /// Wraps `dynamics` (allocates its data).
+    pub fn new(dynamics: ChainDynamics) -> Self {
+        let data = dynamics.new_data();
+        Self { dynamics, data }
+    }
+
+    /// The dynamics.
+    pub fn dynamics(&self) -> &ChainDynamics {
+        &self.dynamics
+    }
+}
 
 impl NominalInertia for ModelInertia {
     fn inertia(&mut self, q: &[f64], a_n: &mut DMatrix<f64>) {
-        self.0.mass_matrix(q, a_n);
+        self.dynamics.mass_matrix(&mut self.data, q, a_n);
     }
 }
 
 /// [`TorqueModel`] from the model: gravity, Coriolis and centrifugal torques plus the URDF
-/// `<dynamics>` friction,
+/// `<dynamics>` friction ([`ChainDynamics::model_torque`]),
 /// `out = b(q, q̇) + g(q) + damping ∘ q̇ + friction ∘ sign(q̇)` (N·m or N; see
 /// [`ChainDynamics::friction_torque`]).
 #[derive(Clone, Debug)]
 pub struct ModelTorque {
     dynamics: ChainDynamics,
-    friction: Vec<f64>,
+    data: DynamicsData,
 }
 
 impl ModelTorque {
-    /// Wraps `dynamics`.
+    /// Wraps `dynamics` (allocates its data).
     pub fn new(dynamics: ChainDynamics) -> Self {
-        let friction = vec![0.0; dynamics.dof()];
-        Self { dynamics, friction }
+        let data = dynamics.new_data();
+        Self { dynamics, data }
     }
 
     /// The dynamics.
@@ -566,11 +741,7 @@ impl ModelTorque {
 
 impl TorqueModel for ModelTorque {
     fn model_torque(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) -> bool {
-        self.dynamics.bias(q, qd, out);
-        self.dynamics.friction_torque(qd, &mut self.friction);
-        for (o, f) in out.iter_mut().zip(&self.friction) {
-            *o += f;
-        }
+        self.dynamics.model_torque(&mut self.data, q, qd, out);
         true
     }
 }

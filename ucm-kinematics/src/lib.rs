@@ -17,7 +17,9 @@ pub mod pantograph;
 pub mod task;
 
 pub use chain::SerialChain;
-pub use dynamics::{ChainDynamics, DynamicsOptions, ModelInertia, ModelTorque, OffChainBodies};
+pub use dynamics::{
+    ChainDynamics, DynamicsData, DynamicsOptions, ModelInertia, ModelTorque, OffChainBodies,
+};
 pub use error::{DynamicsFault, Element, IkError, ModelError};
 pub use math::{Frame, frame_from_xyz_rpy};
 pub use model::{

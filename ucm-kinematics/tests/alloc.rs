@@ -68,7 +68,8 @@ fn hot_paths_allocate_nothing() {
     let model = common::robot("panda");
     let chain = SerialChain::new(&model, "panda_link0", "panda_hand_tcp").unwrap();
     let sub = SerialChain::new(&model, "panda_link2", "panda_link6").unwrap();
-    let mut dynamics = ChainDynamics::new(&model, &chain).unwrap();
+    let dynamics = ChainDynamics::new(&model, &chain).unwrap();
+    let mut dynamics_data = dynamics.new_data();
     let mut pose = Pose6::new(chain.clone());
     let mut panto = Pantograph::default();
     let mut position = Position3::new(chain.clone());
@@ -94,10 +95,12 @@ fn hot_paths_allocate_nothing() {
             position.forward(&q, &mut x3[..3], &mut j3).unwrap();
             axes.forward(&q, &mut x3, &mut j3).unwrap();
             axes.task_error(&x3, &x, &mut e[..3]);
-            dynamics.mass_matrix(&q, &mut a);
-            dynamics.bias(&q, &qd, &mut out);
-            dynamics.gravity_torque(&q, &mut out);
-            dynamics.forward_dynamics(&q, &qd, &out, &mut qdd).unwrap();
+            dynamics.mass_matrix(&mut dynamics_data, &q, &mut a);
+            dynamics.bias(&mut dynamics_data, &q, &qd, &mut out);
+            dynamics.gravity_torque(&mut dynamics_data, &q, &mut out);
+            dynamics
+                .forward_dynamics(&mut dynamics_data, &q, &qd, &out, &mut qdd)
+                .unwrap();
             panto.forward(&[2.0 + t, 1.0], &mut xp, &mut jp).unwrap();
             sink += a[(0, 0)] + out[0] + qdd[0] + xp[0] + e[0];
         }

@@ -49,9 +49,10 @@ fn check(text: &str) -> Outcome {
             if !finite {
                 return Outcome::NonFiniteKinematics(tip);
             }
-            if let Ok(mut dynamics) = ChainDynamics::new(&model, &chain) {
+            if let Ok(dynamics) = ChainDynamics::new(&model, &chain) {
+                let mut dynamics_data = dynamics.new_data();
                 let mut a = DMatrix::zeros(n, n);
-                dynamics.mass_matrix(&q, &mut a);
+                dynamics.mass_matrix(&mut dynamics_data, &q, &mut a);
                 if !a.iter().all(|v| v.is_finite()) {
                     return Outcome::NonFiniteMassMatrix(tip);
                 }

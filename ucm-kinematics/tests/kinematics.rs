@@ -215,7 +215,8 @@ fn rnea_and_crba_are_consistent() {
     cases.push(mixed());
     for (model, chain) in &cases {
         let n = chain.dof();
-        let mut dynamics = ChainDynamics::new(model, chain).unwrap();
+        let dynamics = ChainDynamics::new(model, chain).unwrap();
+        let mut dynamics_data = dynamics.new_data();
         let mut a = DMatrix::zeros(n, n);
         let mut ap = DMatrix::zeros(n, n);
         let mut am = DMatrix::zeros(n, n);
@@ -224,12 +225,12 @@ fn rnea_and_crba_are_consistent() {
             let q = random_q(chain, &mut rng);
             let qd: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
             let qdd: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
-            dynamics.mass_matrix(&q, &mut a);
+            dynamics.mass_matrix(&mut dynamics_data, &q, &mut a);
             assert_eq!(a, a.transpose());
             assert!(a.clone().cholesky().is_some(), "A not positive definite");
-            dynamics.inverse_dynamics(&q, &qd, &qdd, &mut tau);
-            dynamics.bias(&q, &qd, &mut bias);
-            dynamics.gravity_torque(&q, &mut grav);
+            dynamics.inverse_dynamics(&mut dynamics_data, &q, &qd, &qdd, &mut tau);
+            dynamics.bias(&mut dynamics_data, &q, &qd, &mut bias);
+            dynamics.gravity_torque(&mut dynamics_data, &q, &mut grav);
             let aq = &a * nalgebra::DVector::from_column_slice(&qdd);
             for i in 0..n {
                 assert!((tau[i] - bias[i] - aq[i]).abs() < 1e-9, "RNEA vs CRBA");
@@ -246,15 +247,15 @@ fn rnea_and_crba_are_consistent() {
                 let mut qm = q.clone();
                 qp[k] += h;
                 qm[k] -= h;
-                dynamics.mass_matrix(&qp, &mut ap);
-                dynamics.mass_matrix(&qm, &mut am);
+                dynamics.mass_matrix(&mut dynamics_data, &qp, &mut ap);
+                dynamics.mass_matrix(&mut dynamics_data, &qm, &mut am);
                 let da = (&ap - &am) / (2.0 * h);
                 adot += &da * qd[k];
                 grad[k] = 0.5 * (qdv.transpose() * &da * &qdv)[0];
                 let g = dynamics.gravity();
                 let mass = dynamics.moving_mass();
-                let vp = -mass * g.dot(&dynamics.center_of_mass(&qp));
-                let vm = -mass * g.dot(&dynamics.center_of_mass(&qm));
+                let vp = -mass * g.dot(&dynamics.center_of_mass(&mut dynamics_data, &qp));
+                let vm = -mass * g.dot(&dynamics.center_of_mass(&mut dynamics_data, &qm));
                 gpot[k] = (vp - vm) / (2.0 * h);
             }
             let cor = &adot * &qdv;
@@ -276,12 +277,15 @@ fn rnea_and_crba_are_consistent() {
 #[test]
 fn forward_dynamics_inverts_inverse_dynamics() {
     let (model, chain) = mixed();
-    let mut dynamics = ChainDynamics::new(&model, &chain).unwrap();
+    let dynamics = ChainDynamics::new(&model, &chain).unwrap();
+    let mut dynamics_data = dynamics.new_data();
     let (q, qd, qdd) = ([0.3, 0.1, -0.4], [0.5, -0.2, 0.3], [1.0, -2.0, 0.5]);
     let mut tau = [0.0; 3];
-    dynamics.inverse_dynamics(&q, &qd, &qdd, &mut tau);
+    dynamics.inverse_dynamics(&mut dynamics_data, &q, &qd, &qdd, &mut tau);
     let mut back = [0.0; 3];
-    dynamics.forward_dynamics(&q, &qd, &tau, &mut back).unwrap();
+    dynamics
+        .forward_dynamics(&mut dynamics_data, &q, &qd, &tau, &mut back)
+        .unwrap();
     for i in 0..3 {
         assert!((back[i] - qdd[i]).abs() < 1e-9);
     }
@@ -292,7 +296,7 @@ fn forward_dynamics_inverts_inverse_dynamics() {
     let jtf = jac.transpose() * nalgebra::DVector::from_column_slice(&f);
     let tau_c: Vec<f64> = (0..3).map(|i| tau[i] + jtf[i]).collect();
     dynamics
-        .forward_dynamics_with_contact(&q, &qd, &tau_c, &jac, &f, &mut back)
+        .forward_dynamics_with_contact(&mut dynamics_data, &q, &qd, &tau_c, &jac, &f, &mut back)
         .unwrap();
     for i in 0..3 {
         assert!((back[i] - qdd[i]).abs() < 1e-9);
@@ -305,13 +309,14 @@ fn torque_model_adds_urdf_friction() {
     let (model, chain) = mixed();
     let dynamics = ChainDynamics::new(&model, &chain).unwrap();
     assert_eq!(dynamics.joint_dynamics()[0].damping, 0.5);
-    let mut d2 = dynamics.clone();
+    let d2 = dynamics.clone();
+    let mut d2_data = d2.new_data();
     let mut tm = ucm_kinematics::ModelTorque::new(dynamics);
     let (q, qd) = ([0.1, 0.0, 0.2], [2.0, 0.0, 0.0]);
     let mut out = [0.0; 3];
     assert!(tm.model_torque(&q, &qd, &mut out));
     let mut bias = [0.0; 3];
-    d2.bias(&q, &qd, &mut bias);
+    d2.bias(&mut d2_data, &q, &qd, &mut bias);
     assert!((out[0] - bias[0] - (0.5 * 2.0 + 0.2)).abs() < 1e-12);
     assert_eq!(out[1], bias[1]);
 }
@@ -320,12 +325,13 @@ fn torque_model_adds_urdf_friction() {
 fn nominal_inertia_is_the_mass_matrix() {
     use ucm_core::NominalInertia;
     let (model, chain) = mixed();
-    let mut dynamics = ChainDynamics::new(&model, &chain).unwrap();
-    let mut ni = ucm_kinematics::ModelInertia(dynamics.clone());
+    let dynamics = ChainDynamics::new(&model, &chain).unwrap();
+    let mut dynamics_data = dynamics.new_data();
+    let mut ni = ucm_kinematics::ModelInertia::new(dynamics.clone());
     assert!(!ni.is_constant());
     let (mut a, mut b) = (DMatrix::zeros(3, 3), DMatrix::zeros(3, 3));
     ni.inertia(&[0.1, 0.2, 0.3], &mut a);
-    dynamics.mass_matrix(&[0.1, 0.2, 0.3], &mut b);
+    dynamics.mass_matrix(&mut dynamics_data, &[0.1, 0.2, 0.3], &mut b);
     assert_eq!(a, b);
 }
 
@@ -488,13 +494,14 @@ mod no_panic {
             let mut e = [0.0; 6];
             pose.task_error(&x, &[f64::NAN; 7], &mut e);
             pose.task_error(&[0.0; 7], &[0.0; 7], &mut e);
-            let mut dynamics = ChainDynamics::new(&model, &chain).unwrap();
+            let dynamics = ChainDynamics::new(&model, &chain).unwrap();
+            let mut dynamics_data = dynamics.new_data();
             let mut a = DMatrix::zeros(7, 7);
-            dynamics.mass_matrix(&q, &mut a);
+            dynamics.mass_matrix(&mut dynamics_data, &q, &mut a);
             let mut out = [0.0; 7];
-            dynamics.bias(&q, &qd, &mut out);
+            dynamics.bias(&mut dynamics_data, &q, &qd, &mut out);
             let mut qdd = [0.0; 7];
-            let _ = dynamics.forward_dynamics(&q, &qd, &qd, &mut qdd);
+            let _ = dynamics.forward_dynamics(&mut dynamics_data, &q, &qd, &qd, &mut qdd);
             let p = ucm_kinematics::Pantograph::default();
             let _ = p.position([q[0], q[1]]);
             let _ = p.jacobian([q[0], q[1]]);
@@ -527,14 +534,56 @@ fn largest_accepted_chain_is_usable() {
     let model = UrdfModel::from_str(&text).unwrap();
     let chain = SerialChain::new(&model, "base", &parent).unwrap();
     assert_eq!(chain.dof(), n);
-    let mut dynamics = ChainDynamics::new(&model, &chain).unwrap();
+    let dynamics = ChainDynamics::new(&model, &chain).unwrap();
+    let mut dynamics_data = dynamics.new_data();
     let q = vec![0.001; n];
     let (f, _) = chain.forward_alloc(&q);
     assert!(f.translation.vector.iter().all(|v| v.is_finite()));
     let mut g = vec![0.0; n];
-    dynamics.gravity_torque(&q, &mut g);
+    dynamics.gravity_torque(&mut dynamics_data, &q, &mut g);
     assert!(g.iter().all(|v| v.is_finite()));
     let secs = start.elapsed().as_secs_f64();
     println!("{n}-link chain: load + compile + FK + g in {secs:.2} s");
     assert!(secs < 60.0);
+}
+
+/// Model and data apart: one immutable model, two data values used in turn, the same results
+/// as a fresh data; the model is shared by reference.
+#[test]
+fn one_dynamics_model_serves_two_data() {
+    let model = common::robot("panda");
+    let chain = SerialChain::new(&model, "panda_link0", "panda_link8").unwrap();
+    let dynamics = ChainDynamics::new(&model, &chain).unwrap();
+    let (mut d1, mut d2) = (dynamics.new_data(), dynamics.new_data());
+    let qa = [0.1, -0.5, 0.3, -1.8, 0.2, 1.4, -0.6];
+    let qb = [-0.4, 0.2, -0.1, -2.2, 0.5, 0.9, 0.3];
+    let qd = [0.3, -0.2, 0.1, 0.4, -0.5, 0.2, 0.1];
+    let (mut a1, mut a2) = (DMatrix::zeros(7, 7), DMatrix::zeros(7, 7));
+    let (mut t1, mut t2) = ([0.0; 7], [0.0; 7]);
+    dynamics.mass_matrix(&mut d1, &qa, &mut a1);
+    dynamics.mass_matrix(&mut d2, &qb, &mut a2);
+    dynamics.bias(&mut d1, &qa, &qd, &mut t1);
+    dynamics.bias(&mut d2, &qb, &qd, &mut t2);
+    let mut fresh = dynamics.new_data();
+    let (mut a, mut t) = (DMatrix::zeros(7, 7), [0.0; 7]);
+    dynamics.mass_matrix(&mut fresh, &qa, &mut a);
+    dynamics.bias(&mut fresh, &qa, &qd, &mut t);
+    assert_eq!((&a, t), (&a1, t1));
+    dynamics.mass_matrix(&mut fresh, &qb, &mut a);
+    dynamics.bias(&mut fresh, &qb, &qd, &mut t);
+    assert_eq!((&a, t), (&a2, t2));
+    assert_ne!(t1, t2);
+}
+
+#[test]
+#[should_panic(expected = "DynamicsData made for another model")]
+fn dynamics_data_of_another_model_is_refused() {
+    let model = common::robot("panda");
+    let long = SerialChain::new(&model, "panda_link0", "panda_link8").unwrap();
+    let short = SerialChain::new(&model, "panda_link0", "panda_link4").unwrap();
+    let d_long = ChainDynamics::new(&model, &long).unwrap();
+    let d_short = ChainDynamics::new(&model, &short).unwrap();
+    let mut wrong = d_short.new_data();
+    let mut a = DMatrix::zeros(7, 7);
+    d_long.mass_matrix(&mut wrong, &[0.0; 7], &mut a);
 }

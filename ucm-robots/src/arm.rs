@@ -399,8 +399,9 @@ impl ArmUmcController {
         let mut chain = SerialChain::new(&model, s.base, s.tip)?;
         chain.set_tool(tool_frame(s.tool_z));
         let n = chain.dof();
-        let nominal = ModelInertia(ChainDynamics::new(&model, &chain)?);
-        let torque_model = ModelTorque::new(ChainDynamics::new(&model, &chain)?);
+        let dynamics = ChainDynamics::new(&model, &chain)?;
+        let nominal = ModelInertia::new(dynamics.clone());
+        let torque_model = ModelTorque::new(dynamics);
         let kin = task_kinematics(s, &chain)?;
         let m = kin.dims().task;
         let mut params = (s.params)(n, m);
@@ -454,7 +455,8 @@ pub fn run_arm_with(
     let mut chain = SerialChain::new(&model, s.base, s.tip)?;
     chain.set_tool(tool_frame(s.tool_z));
     let n = chain.dof();
-    let mut plant = ChainDynamics::new(&model, &chain)?;
+    let plant = ChainDynamics::new(&model, &chain)?;
+    let mut plant_data = plant.new_data();
     let mut probe = task_kinematics(s, &chain)?;
     let dims = probe.dims();
     let m = dims.task;
@@ -552,7 +554,15 @@ pub fn run_arm_with(
                 *a = t - f;
             }
             if plant
-                .forward_dynamics_with_contact(&q, &qd, &applied, &jv, &f_true, &mut qdd)
+                .forward_dynamics_with_contact(
+                    &mut plant_data,
+                    &q,
+                    &qd,
+                    &applied,
+                    &jv,
+                    &f_true,
+                    &mut qdd,
+                )
                 .is_err()
             {
                 diverged = true;

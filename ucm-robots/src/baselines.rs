@@ -663,10 +663,11 @@ pub fn arm_baseline_with(
     p.posture_kp = umc.null_space.stiffness;
     p.posture_kd = umc.null_space.damping;
     edit(&mut p);
+    let dynamics = ChainDynamics::new(&model, &chain)?;
     Ok(Box::new(Baseline::new(
         kin,
-        ModelInertia(ChainDynamics::new(&model, &chain)?),
-        ModelTorque::new(ChainDynamics::new(&model, &chain)?),
+        ModelInertia::new(dynamics.clone()),
+        ModelTorque::new(dynamics),
         p,
     )))
 }

@@ -9,7 +9,7 @@ use ucm_ident::{
     ChainSetup, ExcitationLog, ExcitationOptions, IdentOptions, IdentifiedModel, ModelKind,
     RegressorModel, UrdfChainSpec, design_excitation, identify_from_csv,
 };
-use ucm_kinematics::{ChainDynamics, SerialChain, UrdfModel};
+use ucm_kinematics::{ChainDynamics, DynamicsData, SerialChain, UrdfModel};
 
 use crate::common::{models_dir, quantize, rms, tmp_path};
 
@@ -20,8 +20,14 @@ const PERIODS: f64 = 4.0;
 const FV: [f64; 7] = [0.20, 0.20, 0.15, 0.15, 0.05, 0.05, 0.05];
 const FC: [f64; 7] = [0.60, 0.50, 0.50, 0.40, 0.20, 0.20, 0.15];
 
-fn truth(dynamics: &mut ChainDynamics, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) {
-    dynamics.inverse_dynamics(q, qd, qdd, tau);
+fn truth(
+    (dynamics, data): (&ChainDynamics, &mut DynamicsData),
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    tau: &mut [f64],
+) {
+    dynamics.inverse_dynamics(data, q, qd, qdd, tau);
     for i in 0..7 {
         tau[i] += FV[i] * qd[i] + FC[i] * qd[i].signum() * (qd[i] != 0.0) as u8 as f64;
     }
@@ -33,7 +39,8 @@ fn panda_base_parameters_predict_validation_torques_within_5_percent() {
     let urdf = models_dir().join("panda.urdf");
     let model = UrdfModel::from_file(&urdf).unwrap();
     let chain = SerialChain::new(&model, "panda_link0", "panda_link8").unwrap();
-    let mut dynamics = ChainDynamics::new(&model, &chain).unwrap();
+    let dynamics = ChainDynamics::new(&model, &chain).unwrap();
+    let mut dynamics_data = dynamics.new_data();
     // The "true" friction here is sgn(q̇) down to zero velocity, and the excitation starts
     // (and ends each period) at rest with q̈ = 0, so q̇ stays tiny for tens of ms: a Coulomb
     // dead band of 1e-4 rad/s instead of the default 1e-3 (chosen for real stiction) matches
@@ -77,7 +84,7 @@ fn panda_base_parameters_predict_validation_torques_within_5_percent() {
     for k in 0..steps {
         let t = k as f64 / fs;
         traj.eval(t, &mut q, &mut qd, &mut qdd);
-        truth(&mut dynamics, &q, &qd, &qdd, &mut tau);
+        truth((&dynamics, &mut dynamics_data), &q, &qd, &qdd, &mut tau);
         log.t.push(t);
         for i in 0..7 {
             log.q[i].push(quantize(q[i]));
@@ -211,14 +218,14 @@ fn panda_base_parameters_predict_validation_torques_within_5_percent() {
     for k in 0..4000 {
         let t = k as f64 * 2e-3;
         val.eval(t, &mut q, &mut qd, &mut qdd);
-        truth(&mut dynamics, &q, &qd, &qdd, &mut tau);
+        truth((&dynamics, &mut dynamics_data), &q, &qd, &qdd, &mut tau);
         dynm.inverse_dynamics(&q, &qd, &qdd, &mut pred);
         for i in 0..7 {
             err[i].push(pred[i] - tau[i]);
             truth_v[i].push(tau[i]);
         }
         if k % 100 == 0 {
-            dynamics.mass_matrix(&q, &mut a_true);
+            dynamics.mass_matrix(&mut dynamics_data, &q, &mut a_true);
             dynm.inertia(&q, &mut a_id);
             a_err = a_err.max((&a_id - &a_true).norm() / a_true.norm());
         }

@@ -10,7 +10,8 @@ use crate::common::models_dir;
 fn check_chain(file: &str, base: &str, tip: &str) {
     let model = UrdfModel::from_file(models_dir().join(file)).unwrap();
     let chain = SerialChain::new(&model, base, tip).unwrap();
-    let mut dynamics = ChainDynamics::new(&model, &chain).unwrap();
+    let dynamics = ChainDynamics::new(&model, &chain).unwrap();
+    let mut dynamics_data = dynamics.new_data();
     let (geometry, pi) = ChainGeometry::from_urdf(&model, base, tip, [0.0, 0.0, -9.81]).unwrap();
     let mut reg = ChainRegressor::new(geometry).unwrap();
     let n = reg.dof();
@@ -23,7 +24,7 @@ fn check_chain(file: &str, base: &str, tip: &str) {
         let q: Vec<f64> = (0..n).map(|_| rng.uniform(-3.0, 3.0)).collect();
         let qd: Vec<f64> = (0..n).map(|_| rng.uniform(-2.0, 2.0)).collect();
         let qdd: Vec<f64> = (0..n).map(|_| rng.uniform(-5.0, 5.0)).collect();
-        dynamics.inverse_dynamics(&q, &qd, &qdd, &mut tau_ref);
+        dynamics.inverse_dynamics(&mut dynamics_data, &q, &qd, &qdd, &mut tau_ref);
         reg.regressor(&q, &qd, &qdd, true, &mut y);
         let tau_y = &y * nalgebra::DVector::from_column_slice(&pi);
         reg.torque(&pi, &q, &qd, &qdd, true, &mut tau_pass);
@@ -44,7 +45,7 @@ fn check_chain(file: &str, base: &str, tip: &str) {
                 tau_ref[i]
             );
         }
-        dynamics.mass_matrix(&q, &mut a_ref);
+        dynamics.mass_matrix(&mut dynamics_data, &q, &mut a_ref);
         reg.mass_matrix(&pi, &q, &mut a_mine);
         assert!((&a_ref - &a_mine).amax() < 1e-9, "{file}: A(q) differs");
     }
@@ -73,7 +74,8 @@ fn base_regressor_reproduces_full_regressor() {
     let n = setup.dof();
     let beta = setup.urdf_base_values();
     let chain = SerialChain::new(&model, "panda_link0", "panda_link8").unwrap();
-    let mut dynamics = ChainDynamics::new(&model, &chain).unwrap();
+    let dynamics = ChainDynamics::new(&model, &chain).unwrap();
+    let mut dynamics_data = dynamics.new_data();
     let mut rng = SplitMix64::new(7);
     let mut s = Samples::with_capacity(n, 50);
     for _ in 0..50 {
@@ -87,7 +89,7 @@ fn base_regressor_reproduces_full_regressor() {
     let mut tau = vec![0.0; n];
     for k in 0..s.len() {
         let (q, qd, qdd) = s.state(k);
-        dynamics.inverse_dynamics(q, qd, qdd, &mut tau);
+        dynamics.inverse_dynamics(&mut dynamics_data, q, qd, qdd, &mut tau);
         for i in 0..n {
             assert!(
                 (pred[k * n + i] - tau[i]).abs() < 1e-8,
@@ -150,7 +152,8 @@ fn urdf_model_in_identified_form_matches_chain_dynamics() {
             .dynamics()
             .unwrap();
         let chain = SerialChain::new(&model, base, tip).unwrap();
-        let mut dynamics = ChainDynamics::new(&model, &chain).unwrap();
+        let dynamics = ChainDynamics::new(&model, &chain).unwrap();
+        let mut dynamics_data = dynamics.new_data();
         let n = chain.dof();
         let mut rng = SplitMix64::new(11);
         let (mut t1, mut t2, mut f) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
@@ -159,13 +162,13 @@ fn urdf_model_in_identified_form_matches_chain_dynamics() {
             let q: Vec<f64> = (0..n).map(|_| rng.uniform(-2.5, 2.5)).collect();
             let qd: Vec<f64> = (0..n).map(|_| rng.uniform(-2.0, 2.0)).collect();
             let qdd: Vec<f64> = (0..n).map(|_| rng.uniform(-5.0, 5.0)).collect();
-            dynamics.inverse_dynamics(&q, &qd, &qdd, &mut t1);
+            dynamics.inverse_dynamics(&mut dynamics_data, &q, &qd, &qdd, &mut t1);
             dynamics.friction_torque(&qd, &mut f);
             dynm.inverse_dynamics(&q, &qd, &qdd, &mut t2);
             for i in 0..n {
                 assert!((t1[i] + f[i] - t2[i]).abs() < 1e-8, "{file}: τ joint {i}");
             }
-            dynamics.bias(&q, &qd, &mut t1);
+            dynamics.bias(&mut dynamics_data, &q, &qd, &mut t1);
             assert!(dynm.model_torque(&q, &qd, &mut t2));
             for i in 0..n {
                 assert!(
@@ -173,7 +176,7 @@ fn urdf_model_in_identified_form_matches_chain_dynamics() {
                     "{file}: b + g joint {i}"
                 );
             }
-            dynamics.mass_matrix(&q, &mut a1);
+            dynamics.mass_matrix(&mut dynamics_data, &q, &mut a1);
             dynm.inertia(&q, &mut a2);
             assert!((&a1 - &a2).amax() < 1e-8, "{file}: A(q)");
         }
@@ -244,7 +247,8 @@ fn regressor_handles_prismatic_mimic_fixed_and_off_chain_bodies() {
     let model = UrdfModel::from_str(ODD_URDF).unwrap();
     let chain = SerialChain::new(&model, "base", "l4").unwrap();
     assert_eq!(chain.dof(), 3, "j1, slide, j3 (j4 mimics j3)");
-    let mut dynamics = ChainDynamics::new(&model, &chain).unwrap();
+    let dynamics = ChainDynamics::new(&model, &chain).unwrap();
+    let mut dynamics_data = dynamics.new_data();
     let (geometry, pi) = ChainGeometry::from_urdf(&model, "base", "l4", [0.0, 0.0, -9.81]).unwrap();
     assert_eq!(geometry.elements.len(), 4);
     let mut reg = ChainRegressor::new(geometry).unwrap();
@@ -257,7 +261,7 @@ fn regressor_handles_prismatic_mimic_fixed_and_off_chain_bodies() {
         let q: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
         let qd: Vec<f64> = (0..n).map(|_| rng.uniform(-2.0, 2.0)).collect();
         let qdd: Vec<f64> = (0..n).map(|_| rng.uniform(-5.0, 5.0)).collect();
-        dynamics.inverse_dynamics(&q, &qd, &qdd, &mut t_ref);
+        dynamics.inverse_dynamics(&mut dynamics_data, &q, &qd, &qdd, &mut t_ref);
         reg.regressor(&q, &qd, &qdd, true, &mut y);
         let t_y = &y * nalgebra::DVector::from_column_slice(&pi);
         reg.torque(&pi, &q, &qd, &qdd, true, &mut t_mine);
@@ -270,7 +274,7 @@ fn regressor_handles_prismatic_mimic_fixed_and_off_chain_bodies() {
             );
             assert!((t_mine[i] - t_ref[i]).abs() < 1e-9, "joint {i}");
         }
-        dynamics.mass_matrix(&q, &mut a_ref);
+        dynamics.mass_matrix(&mut dynamics_data, &q, &mut a_ref);
         reg.mass_matrix(&pi, &q, &mut a_mine);
         assert!((&a_ref - &a_mine).amax() < 1e-9);
     }
