@@ -36,6 +36,10 @@ Quantities per sample (n = number of joints in the chain, in chain order):
     gravity      [n]      generalized gravity g(q) = RNEA(q, 0, 0)
     bias         [n]      RNEA(q, qd, 0) = C(q, qd) qd + g(q)
     coriolis     [n]      bias - gravity
+    qdd          [n]      joint accelerations, uniform in +-5 rad/s^2 (every sample,
+                          sample 0 included), from a second generator seeded with
+                          seed + 10000 so that q and qd are those of the earlier fixtures
+    inverse_dynamics [n]  RNEA(q, qd, qdd) = M(q) qdd + C(q, qd) qd + g(q)
 """
 
 from __future__ import annotations
@@ -63,7 +67,8 @@ COMMON_NOTES = (
     "velocity of T, both expressed in B's axes (Pinocchio LOCAL_WORLD_ALIGNED frame Jacobian of T, "
     "left-multiplied by blockdiag(R_WB^T, R_WB^T)). mass_matrix: CRBA upper triangle mirrored. "
     "gravity (per sample): generalized gravity g(q). bias: RNEA(q, qd, qdd=0) = Coriolis + "
-    "centrifugal + gravity. coriolis: bias - gravity. Joint order = 'joints'. Units: SI, radians. "
+    "centrifugal + gravity. coriolis: bias - gravity. qdd: joint accelerations (from a second "
+    "generator, seed + 10000). inverse_dynamics: RNEA(q, qd, qdd). Joint order = 'joints'. Units: SI, radians. "
     "Sample 0 is q = 0, qd = 0 (may lie outside a position limit, e.g. Panda joint 4)."
 )
 
@@ -78,10 +83,11 @@ def symmetrize_upper(m: np.ndarray) -> np.ndarray:
     return np.triu(m) + np.triu(m, 1).T
 
 
-def chain_quantities(model, data, q, qd, base_fid, tip_fid):
-    """All fixture quantities for one (q, qd), expressed relative to base_fid."""
+def chain_quantities(model, data, q, qd, qdd, base_fid, tip_fid):
+    """All fixture quantities for one (q, qd, qdd), expressed relative to base_fid."""
     q = np.asarray(q, dtype=float)
     qd = np.asarray(qd, dtype=float)
+    qdd = np.asarray(qdd, dtype=float)
     pin.forwardKinematics(model, data, q)
     pin.updateFramePlacements(model, data)
     o_m_b = data.oMf[base_fid]
@@ -93,6 +99,7 @@ def chain_quantities(model, data, q, qd, base_fid, tip_fid):
     mass = symmetrize_upper(pin.crba(model, data, q).copy())
     grav = pin.computeGeneralizedGravity(model, data, q).copy()
     bias = pin.rnea(model, data, q, qd, np.zeros(model.nv)).copy()
+    inverse_dynamics = pin.rnea(model, data, q, qd, qdd).copy()
     return {
         "position": b_m_t.translation.copy(),
         "rotation": b_m_t.rotation.copy(),
@@ -101,10 +108,11 @@ def chain_quantities(model, data, q, qd, base_fid, tip_fid):
         "gravity": grav,
         "bias": bias,
         "coriolis": bias - grav,
+        "inverse_dynamics": inverse_dynamics,
     }
 
 
-def sample_to_json(q, qd, qty):
+def sample_to_json(q, qd, qdd, qty):
     return {
         "q": _floats(q),
         "qd": _floats(qd),
@@ -115,6 +123,8 @@ def sample_to_json(q, qd, qty):
         "gravity": _floats(qty["gravity"]),
         "bias": _floats(qty["bias"]),
         "coriolis": _floats(qty["coriolis"]),
+        "qdd": _floats(qdd),
+        "inverse_dynamics": _floats(qty["inverse_dynamics"]),
     }
 
 
@@ -144,7 +154,9 @@ def random_samples(model, seed: int, n: int = N_RANDOM):
         q = rng.uniform(lo, hi)
         qd = rng.uniform(-vmax, vmax)
         out.append((q, qd))
-    return out
+    # Accelerations from their own generator: q and qd stay those of the earlier fixtures.
+    rng_acc = np.random.default_rng(seed + 10000)
+    return [(q, qd, rng_acc.uniform(-5.0, 5.0, model.nv)) for q, qd in out]
 
 
 def limits_json(model):
@@ -166,9 +178,9 @@ def full_chain_fixture(robot, urdf_rel, base, tip, seed, extra_notes=""):
     # The base must be the URDF root (fixed to the universe, identity placement).
     assert model.frames[base_fid].parentJoint == 0
     samples = []
-    for q, qd in random_samples(model, seed):
-        qty = chain_quantities(model, data, q, qd, base_fid, tip_fid)
-        samples.append(sample_to_json(q, qd, qty))
+    for q, qd, qdd in random_samples(model, seed):
+        qty = chain_quantities(model, data, q, qd, qdd, base_fid, tip_fid)
+        samples.append(sample_to_json(q, qd, qdd, qty))
     pin.forwardKinematics(model, data, np.zeros(model.nq))
     pin.updateFramePlacements(model, data)
     assert np.allclose(data.oMf[base_fid].homogeneous, np.eye(4), atol=0.0)
@@ -198,12 +210,12 @@ PANDA_SUB_NOTES = (
     "Gravity is still 9.81 m/s^2 along -z of the WORLD frame (panda_link0); the top-level "
     "'gravity' field gives it in B's axes: R_WB^T * [0, 0, -9.81] with R_WB the orientation of "
     "panda_link2 at q1 = q2 = 0 (about [0, 9.81, 0]; the tiny non-zero components come from "
-    "cos(pi/2) in floating point). Dynamics (mass_matrix, gravity, bias, coriolis) are those of "
+    "cos(pi/2) in floating point). Dynamics (mass_matrix, gravity, bias, coriolis, inverse_dynamics) are those of "
     "the reduced model, so they INCLUDE every body distal to the tip rigidly attached at its "
     "locked value (here panda_link7 with q7 = 0; the flange and hand frames are massless). They "
     "equal the joint-3..6 sub-block of the full 7-joint quantities at q = (0, 0, q3, q4, q5, q6, 0) "
     "and qd = (0, 0, qd3, qd4, qd5, qd6, 0) (the generator asserts this). Each sample also has "
-    "'chain_only': the same four dynamics quantities with the bodies distal to the tip removed "
+    "'chain_only': the same five dynamics quantities with the bodies distal to the tip removed "
     "(panda_link7's inertia set to zero before reducing), i.e. the dynamics of links 3..6 alone. "
     "Base-frame-independent quantities (joint-space dynamics) need no frame mapping."
 )
@@ -242,27 +254,32 @@ def panda_sub_fixture(seed):
     grav_b = o_m_b.rotation.T @ GRAVITY_WORLD
 
     samples = []
-    for q, qd in random_samples(red, seed):
-        qty = chain_quantities(red, d_red, q, qd, base_fid, tip_fid)
-        s = sample_to_json(q, qd, qty)
-        cq = chain_quantities(red_chain, d_chain, q, qd, chain_base_fid, chain_tip_fid)
+    for q, qd, qdd in random_samples(red, seed):
+        qty = chain_quantities(red, d_red, q, qd, qdd, base_fid, tip_fid)
+        s = sample_to_json(q, qd, qdd, qty)
+        cq = chain_quantities(red_chain, d_chain, q, qd, qdd, chain_base_fid, chain_tip_fid)
         s["chain_only"] = {
             "mass_matrix": _floats(cq["mass_matrix"]),
             "gravity": _floats(cq["gravity"]),
             "bias": _floats(cq["bias"]),
             "coriolis": _floats(cq["coriolis"]),
+            "inverse_dynamics": _floats(cq["inverse_dynamics"]),
         }
         # Cross-check against the full model with the locked joints at zero.
         qf = np.zeros(full.nq)
         qdf = np.zeros(full.nv)
+        qddf = np.zeros(full.nv)
         qf[2:6] = q
         qdf[2:6] = qd
-        fq = chain_quantities(full, d_full, qf, qdf, full.getFrameId(base), full.getFrameId(tip))
+        qddf[2:6] = qdd
+        fq = chain_quantities(
+            full, d_full, qf, qdf, qddf, full.getFrameId(base), full.getFrameId(tip)
+        )
         for key in ("position", "rotation"):
             assert np.allclose(fq[key], qty[key], atol=1e-12), key
         assert np.allclose(fq["jacobian"][:, 2:6], qty["jacobian"], atol=1e-12)
         assert np.allclose(fq["mass_matrix"][2:6, 2:6], qty["mass_matrix"], atol=1e-12)
-        for key in ("gravity", "bias"):
+        for key in ("gravity", "bias", "inverse_dynamics"):
             assert np.allclose(fq[key][2:6], qty[key], atol=1e-12), key
         samples.append(s)
 
