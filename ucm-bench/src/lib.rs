@@ -14,7 +14,9 @@ use std::time::Instant;
 
 use nalgebra::DMatrix;
 use ucm_core::{ConstantInertia, TickInput, TickOutput, Umc, UmcParams};
-use ucm_kinematics::{ChainDynamics, ModelInertia, Pantograph, Pose6, SerialChain, UrdfModel};
+use ucm_kinematics::{
+    ChainDynamics, DynamicsData, ModelInertia, Pantograph, Pose6, SerialChain, UrdfModel,
+};
 
 pub mod alloc;
 
@@ -112,9 +114,10 @@ impl PandaTick<ConstantInertia> {
     /// Constant diagonal nominal inertia.
     pub fn constant() -> Self {
         let (model, chain) = panda_chain();
-        let mut dynamics = ChainDynamics::new(&model, &chain).expect("dynamics");
+        let dynamics = ChainDynamics::new(&model, &chain).expect("dynamics");
+        let mut dynamics_data = dynamics.new_data();
         let mut a = DMatrix::zeros(7, 7);
-        dynamics.mass_matrix(&PANDA_Q, &mut a);
+        dynamics.mass_matrix(&mut dynamics_data, &PANDA_Q, &mut a);
         let diag: Vec<f64> = (0..7).map(|i| a[(i, i)]).collect();
         let x_ref = panda_reference(&chain);
         let umc = Umc::new(
@@ -134,8 +137,12 @@ impl PandaTick<ModelInertia> {
         let (model, chain) = panda_chain();
         let dynamics = ChainDynamics::new(&model, &chain).expect("dynamics");
         let x_ref = panda_reference(&chain);
-        let umc =
-            Umc::new(Pose6::new(chain), ModelInertia(dynamics), panda_params()).expect("params");
+        let umc = Umc::new(
+            Pose6::new(chain),
+            ModelInertia::new(dynamics),
+            panda_params(),
+        )
+        .expect("params");
         let out = umc.new_output();
         Self { umc, out, x_ref }
     }
@@ -235,6 +242,203 @@ impl Workload for KFkJacobian {
     }
 }
 
+/// A fixed set of joint states to cycle through, as Pinocchio's benchmarks do (its
+/// `benchmark/timings.cpp` times every algorithm over a batch of random configurations).
+#[derive(Clone, Debug)]
+pub struct States {
+    n: usize,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+}
+
+impl States {
+    /// `count` states of `chain`: `q` uniform within the joint position limits (±π where a
+    /// limit is infinite), `q̇` and `q̈` uniform in [−1, 1] rad/s and rad/s², from a fixed
+    /// seed (SplitMix64), so every run times the same inputs.
+    pub fn random(chain: &SerialChain, count: usize, seed: u64) -> Self {
+        let n = chain.dof();
+        let mut state = seed;
+        let mut unit = move || {
+            // SplitMix64, then the top 53 bits as a double in [0, 1).
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^= z >> 31;
+            (z >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut q, mut qd, mut qdd) = (Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..count {
+            for l in chain.limits() {
+                let (lo, hi) = if l.lower.is_finite() && l.upper.is_finite() {
+                    (l.lower, l.upper)
+                } else {
+                    (-std::f64::consts::PI, std::f64::consts::PI)
+                };
+                q.push(lo + (hi - lo) * unit());
+            }
+            qd.extend((0..n).map(|_| 2.0 * unit() - 1.0));
+            qdd.extend((0..n).map(|_| 2.0 * unit() - 1.0));
+        }
+        Self { n, q, qd, qdd }
+    }
+
+    /// States given as flat row-major arrays (`count × n` each), e.g. the configurations
+    /// Pinocchio was timed on.
+    ///
+    /// # Panics
+    /// If the lengths are not equal multiples of `n` (`n > 0`).
+    #[track_caller]
+    pub fn from_rows(n: usize, q: Vec<f64>, qd: Vec<f64>, qdd: Vec<f64>) -> Self {
+        assert!(
+            n > 0 && q.len().is_multiple_of(n) && q.len() == qd.len() && q.len() == qdd.len(),
+            "states must be count x n"
+        );
+        Self { n, q, qd, qdd }
+    }
+
+    /// Number of states.
+    pub fn len(&self) -> usize {
+        self.q.len() / self.n
+    }
+
+    /// `true` if there are none.
+    pub fn is_empty(&self) -> bool {
+        self.q.is_empty()
+    }
+
+    /// State `k` (modulo the count): `(q, q̇, q̈)`.
+    pub fn get(&self, k: usize) -> (&[f64], &[f64], &[f64]) {
+        let i = (k % self.len()) * self.n;
+        let r = i..i + self.n;
+        (&self.q[r.clone()], &self.qd[r.clone()], &self.qdd[r])
+    }
+}
+
+/// Number of random states of the CRBA, RNEA and FK + J measurements.
+pub const RANDOM_STATES: usize = 1000;
+
+/// The Panda chain's joint-space inertia `A(q)` by CRBA ([`ChainDynamics::mass_matrix`])
+/// over [`States`].
+pub struct PandaCrba {
+    dynamics: ChainDynamics,
+    data: DynamicsData,
+    a: DMatrix<f64>,
+    states: States,
+    /// Sum of an entry, to keep the optimiser honest.
+    pub sink: f64,
+}
+
+impl PandaCrba {
+    /// On `states` (of the Panda chain).
+    pub fn new(states: States) -> Self {
+        let (model, chain) = panda_chain();
+        let dynamics = ChainDynamics::new(&model, &chain).expect("dynamics");
+        let data = dynamics.new_data();
+        Self {
+            dynamics,
+            data,
+            a: DMatrix::zeros(7, 7),
+            states,
+            sink: 0.0,
+        }
+    }
+
+    /// The matrix of the last run.
+    pub fn last(&self) -> &DMatrix<f64> {
+        &self.a
+    }
+}
+
+impl Workload for PandaCrba {
+    fn run(&mut self, k: usize) {
+        let (q, _, _) = self.states.get(k);
+        self.dynamics.mass_matrix(&mut self.data, q, &mut self.a);
+        self.sink += self.a[(0, 6)];
+    }
+}
+
+/// The Panda chain's inverse dynamics `τ = A q̈ + b + g` by RNEA
+/// ([`ChainDynamics::inverse_dynamics`]) over [`States`].
+pub struct PandaRnea {
+    dynamics: ChainDynamics,
+    data: DynamicsData,
+    tau: [f64; 7],
+    states: States,
+    /// Sum of an entry, to keep the optimiser honest.
+    pub sink: f64,
+}
+
+impl PandaRnea {
+    /// On `states` (of the Panda chain).
+    pub fn new(states: States) -> Self {
+        let (model, chain) = panda_chain();
+        let dynamics = ChainDynamics::new(&model, &chain).expect("dynamics");
+        let data = dynamics.new_data();
+        Self {
+            dynamics,
+            data,
+            tau: [0.0; 7],
+            states,
+            sink: 0.0,
+        }
+    }
+
+    /// The torques of the last run.
+    pub fn last(&self) -> &[f64; 7] {
+        &self.tau
+    }
+}
+
+impl Workload for PandaRnea {
+    fn run(&mut self, k: usize) {
+        let (q, qd, qdd) = self.states.get(k);
+        self.dynamics
+            .inverse_dynamics(&mut self.data, q, qd, qdd, &mut self.tau);
+        self.sink += self.tau[0];
+    }
+}
+
+/// The Panda chain's FK + 6 × 7 Jacobian ([`SerialChain::forward`]) over [`States`].
+pub struct PandaFkJacobian {
+    chain: SerialChain,
+    jac: DMatrix<f64>,
+    states: States,
+    /// Sum of an entry, to keep the optimiser honest.
+    pub sink: f64,
+    last_position: [f64; 3],
+}
+
+impl PandaFkJacobian {
+    /// On `states` (of the Panda chain).
+    pub fn new(states: States) -> Self {
+        let (_, chain) = panda_chain();
+        Self {
+            chain,
+            jac: DMatrix::zeros(6, 7),
+            states,
+            sink: 0.0,
+            last_position: [0.0; 3],
+        }
+    }
+
+    /// The tool position and Jacobian of the last run.
+    pub fn last(&self) -> ([f64; 3], &DMatrix<f64>) {
+        (self.last_position, &self.jac)
+    }
+}
+
+impl Workload for PandaFkJacobian {
+    fn run(&mut self, k: usize) {
+        let (q, _, _) = self.states.get(k);
+        let f = self.chain.forward(q, &mut self.jac);
+        let p = f.translation.vector;
+        self.last_position = [p.x, p.y, p.z];
+        self.sink += p.x + self.jac[(0, 0)];
+    }
+}
+
 /// Simulated seconds per wall-clock second of Exp-1 with its default options (the median of
 /// `runs` runs; sensor model, RK4 with 10 substeps, 5 kHz controller).
 pub fn exp1_realtime_factor(runs: usize) -> f64 {
@@ -294,6 +498,12 @@ pub struct Report {
     pub panda_tick_model_inertia_ns: f64,
     /// Median Panda FK + Jacobian of the compiled chain, ns.
     pub urdf_fk_jacobian_ns: f64,
+    /// Median Panda CRBA `A(q)` over [`RANDOM_STATES`] random configurations, ns.
+    pub panda_crba_ns: f64,
+    /// Median Panda RNEA `τ(q, q̇, q̈)` over [`RANDOM_STATES`] random states, ns.
+    pub panda_rnea_ns: f64,
+    /// Median Panda FK + Jacobian over [`RANDOM_STATES`] random configurations, ns.
+    pub panda_fk_jacobian_ns: f64,
     /// Median Panda FK + Jacobian of the `k` crate, ns.
     pub k_fk_jacobian_ns: f64,
     /// Simulated seconds per wall-clock second for Exp-1.
@@ -312,6 +522,11 @@ pub fn quick(counter: Option<&dyn Fn() -> usize>) -> Report {
     let mut pm = PandaTick::model();
     let mut ours = UrdfFkJacobian::new();
     let mut theirs = KFkJacobian::new();
+    let (_, chain) = panda_chain();
+    let states = States::random(&chain, RANDOM_STATES, 1);
+    let mut crba = PandaCrba::new(states.clone());
+    let mut rnea = PandaRnea::new(states.clone());
+    let mut fkj = PandaFkJacobian::new(states);
     let allocations_per_tick = counter.map(|c| {
         let n = 10_000;
         let worst = [
@@ -329,10 +544,13 @@ pub fn quick(counter: Option<&dyn Fn() -> usize>) -> Report {
         panda_tick_const_inertia_ns: median_ns(&mut pc, warmup, batches, per),
         panda_tick_model_inertia_ns: median_ns(&mut pm, warmup, batches, per),
         urdf_fk_jacobian_ns: median_ns(&mut ours, warmup, batches, per),
+        panda_crba_ns: median_ns(&mut crba, RANDOM_STATES, batches, RANDOM_STATES),
+        panda_rnea_ns: median_ns(&mut rnea, RANDOM_STATES, batches, RANDOM_STATES),
+        panda_fk_jacobian_ns: median_ns(&mut fkj, RANDOM_STATES, batches, RANDOM_STATES),
         k_fk_jacobian_ns: median_ns(&mut theirs, warmup, batches / 3, per / 4),
         exp1_realtime_factor: exp1_realtime_factor(3),
         allocations_per_tick,
     };
-    std::hint::black_box((ours.sink, theirs.sink));
+    std::hint::black_box((ours.sink, theirs.sink, crba.sink, rnea.sink, fkj.sink));
     report
 }

@@ -45,6 +45,9 @@ pub fn run(a: &Args) -> Result<(), CliError> {
                 "",
             ),
             ("k FK + Jacobian (Panda)", r.k_fk_jacobian_ns, "ns", ""),
+            ("Panda CRBA A(q), random q", r.panda_crba_ns, "ns", ""),
+            ("Panda RNEA tau, random state", r.panda_rnea_ns, "ns", ""),
+            ("Panda FK + J, random q", r.panda_fk_jacobian_ns, "ns", ""),
             (
                 "speed-up over k",
                 r.k_fk_jacobian_ns / r.urdf_fk_jacobian_ns,
