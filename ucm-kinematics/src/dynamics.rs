@@ -191,14 +191,33 @@ fn parallel_axis(m: f64, c: &Vector3<f64>) -> Matrix3<f64> {
     )
 }
 
-/// `R I Rᵀ` for a symmetric `I`, computing the six distinct entries only.
+/// The inertia about the base origin, in base axes, of a body of mass `m` with centre of mass
+/// `c` and inertia `i` about it in body axes `r`: `R I Rᵀ + m (|c|² 1 − c cᵀ)`, as its six
+/// distinct entries `[xx, yy, zz, xy, xz, yz]`.
 #[inline(always)]
-fn rotate_inertia(r: &Matrix3<f64>, i: &Matrix3<f64>) -> Matrix3<f64> {
+fn inertia_about_origin(r: &Matrix3<f64>, i: &Matrix3<f64>, m: f64, c: &Vector3<f64>) -> [f64; 6] {
     let t = r * i;
     let e =
         |a: usize, b: usize| t[(a, 0)] * r[(b, 0)] + t[(a, 1)] * r[(b, 1)] + t[(a, 2)] * r[(b, 2)];
-    let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
-    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
+    let (mx, my, mz) = (m * c.x, m * c.y, m * c.z);
+    [
+        e(0, 0) + my * c.y + mz * c.z,
+        e(1, 1) + mx * c.x + mz * c.z,
+        e(2, 2) + mx * c.x + my * c.y,
+        e(0, 1) - mx * c.y,
+        e(0, 2) - mx * c.z,
+        e(1, 2) - my * c.z,
+    ]
+}
+
+/// A symmetric tensor `[xx, yy, zz, xy, xz, yz]` times `w`.
+#[inline(always)]
+fn sym_mul(s: &[f64; 6], w: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(
+        s[0] * w.x + s[3] * w.y + s[4] * w.z,
+        s[3] * w.x + s[1] * w.y + s[5] * w.z,
+        s[4] * w.x + s[5] * w.y + s[2] * w.z,
+    )
 }
 
 impl ChainDynamics {
@@ -430,25 +449,30 @@ impl ChainDynamics {
         if !self.direct {
             a.fill(0.0);
         }
-        // Composite of bodies j.. about the base origin: mass, first moment, inertia.
+        // Composite of bodies j.. about the base origin: mass, first moment, inertia (the
+        // six distinct entries of the symmetric tensor).
         let mut mass = 0.0;
         let mut h = Vector3::zeros();
-        let mut io = Matrix3::zeros();
+        let mut io = [0.0; 6];
         for j in (0..self.elements.len()).rev() {
             let (sj, bj) = (&st[j], &self.bodies[j]);
             let c = sj.o + sj.rc;
             mass += bj.mass;
             h += c * bj.mass;
-            io += rotate_inertia(&sj.r, &bj.inertia) + parallel_axis(bj.mass, &c);
+            for (acc, x) in io
+                .iter_mut()
+                .zip(inertia_about_origin(&sj.r, &bj.inertia, bj.mass, &c))
+            {
+                *acc += x;
+            }
             let (w, v) = (sj.s_w, sj.s_v);
             // Momentum of composite j under the unit motion S_j: F_j = I^C_j S_j.
             let lin = v * mass + w.cross(&h);
-            let ang = io * w + h.cross(&v);
+            let ang = sym_mul(&io, &w) + h.cross(&v);
             if self.direct {
-                for (i, si) in st[..=j].iter().enumerate() {
-                    let val = si.s_w.dot(&ang) + si.s_v.dot(&lin);
-                    a[j * n + i] = val;
-                    a[i * n + j] = val;
+                // Column j, rows 0..=j; the lower triangle is mirrored below.
+                for (aij, si) in a[j * n..j * n + j + 1].iter_mut().zip(&st[..=j]) {
+                    *aij = si.s_w.dot(&ang) + si.s_v.dot(&lin);
                 }
             } else {
                 let ej = &self.elements[j];
@@ -459,6 +483,13 @@ impl ChainDynamics {
                     if i != j {
                         a[ei.src * n + ej.src] += scaled;
                     }
+                }
+            }
+        }
+        if self.direct {
+            for c in 0..n {
+                for r in c + 1..n {
+                    a[c * n + r] = a[r * n + c];
                 }
             }
         }
