@@ -720,48 +720,51 @@ fn cholesky_solve(a: &mut DMatrix<f64>, b: &mut [f64], y: &mut [f64]) -> Result<
     Ok(())
 }
 
-/// [`NominalInertia`] from the model: `A_n(q) = A(q)` of [`ChainDynamics::mass_matrix`],
-/// with its own [`DynamicsData`].
+/// [`NominalInertia`] from the model: `A_n(q) = A(q)` of [`ChainDynamics::mass_matrix`].
+/// The model is shared (`&self`); the controller state owns the [`DynamicsData`] (its
+/// `Scratch`, made once by [`new_scratch`](NominalInertia::new_scratch)).
 #[derive(Clone, Debug)]
-pub struct ModelInertia {
-    dynamics: ChainDynamics,
-    data: DynamicsData,
-}
+pub struct ModelInertia(pub ChainDynamics);
 
 impl ModelInertia {
-    /// Wraps `dynamics` (allocates its data).
+    /// Wraps `dynamics`.
     pub fn new(dynamics: ChainDynamics) -> Self {
-        let data = dynamics.new_data();
-        Self { dynamics, data }
+        Self(dynamics)
     }
 
     /// The dynamics.
     pub fn dynamics(&self) -> &ChainDynamics {
-        &self.dynamics
+        &self.0
     }
 }
 
 impl NominalInertia for ModelInertia {
-    fn inertia(&mut self, q: &[f64], a_n: &mut DMatrix<f64>) {
-        self.dynamics.mass_matrix(&mut self.data, q, a_n);
+    /// The buffers of the CRBA.
+    type Scratch = DynamicsData;
+
+    fn new_scratch(&self) -> DynamicsData {
+        self.0.new_data()
+    }
+
+    fn inertia(&self, data: &mut DynamicsData, q: &[f64], a_n: &mut DMatrix<f64>) {
+        self.0.mass_matrix(data, q, a_n);
     }
 }
 
 /// [`TorqueModel`] from the model: gravity, Coriolis and centrifugal torques plus the URDF
 /// `<dynamics>` friction ([`ChainDynamics::model_torque`]),
 /// `out = b(q, q̇) + g(q) + damping ∘ q̇ + friction ∘ sign(q̇)` (N·m or N; see
-/// [`ChainDynamics::friction_torque`]).
+/// [`ChainDynamics::friction_torque`]). The model is shared; the controller state owns the
+/// [`DynamicsData`].
 #[derive(Clone, Debug)]
 pub struct ModelTorque {
     dynamics: ChainDynamics,
-    data: DynamicsData,
 }
 
 impl ModelTorque {
-    /// Wraps `dynamics` (allocates its data).
+    /// Wraps `dynamics`.
     pub fn new(dynamics: ChainDynamics) -> Self {
-        let data = dynamics.new_data();
-        Self { dynamics, data }
+        Self { dynamics }
     }
 
     /// The dynamics.
@@ -771,8 +774,21 @@ impl ModelTorque {
 }
 
 impl TorqueModel for ModelTorque {
-    fn model_torque(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) -> bool {
-        self.dynamics.model_torque(&mut self.data, q, qd, out);
+    /// The buffers of the RNEA.
+    type Scratch = DynamicsData;
+
+    fn new_scratch(&self) -> DynamicsData {
+        self.dynamics.new_data()
+    }
+
+    fn model_torque(
+        &self,
+        data: &mut DynamicsData,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) -> bool {
+        self.dynamics.model_torque(data, q, qd, out);
         true
     }
 }
