@@ -57,17 +57,18 @@ fuzz_target!(|data: &[u8]| {
             "non-finite pose"
         );
         assert!(jac.iter().all(|v| v.is_finite()), "non-finite Jacobian");
-        let Ok(mut dynamics) = ChainDynamics::new(&model, &chain) else {
+        let Ok(dynamics) = ChainDynamics::new(&model, &chain) else {
             continue;
         };
+        let mut data = dynamics.new_data();
         let mut a = DMatrix::zeros(n, n);
-        dynamics.mass_matrix(&q, &mut a);
+        dynamics.mass_matrix(&mut data, &q, &mut a);
         assert!(a.iter().all(|v| v.is_finite()), "non-finite mass matrix");
         let mut g = vec![0.0; n];
-        dynamics.gravity_torque(&q, &mut g);
+        dynamics.gravity_torque(&mut data, &q, &mut g);
         assert!(g.iter().all(|v| v.is_finite()), "non-finite gravity");
         let mut b = vec![0.0; n];
-        dynamics.bias(&q, &qd, &mut b);
+        dynamics.bias(&mut data, &q, &qd, &mut b);
         assert!(b.iter().all(|v| v.is_finite()), "non-finite bias");
     }
 });

@@ -19,7 +19,9 @@ pub mod task;
 
 pub use chain::SerialChain;
 pub use chain::{MAX_CHAIN_DOF, MAX_JOINT_ANGLE, MAX_JOINT_SPEED};
-pub use dynamics::{ChainDynamics, DynamicsOptions, ModelInertia, ModelTorque, OffChainBodies};
+pub use dynamics::{
+    ChainDynamics, DynamicsData, DynamicsOptions, ModelInertia, ModelTorque, OffChainBodies,
+};
 pub use error::{DynamicsFault, Element, IkError, ModelError};
 pub use math::{Frame, frame_from_xyz_rpy};
 pub use model::{

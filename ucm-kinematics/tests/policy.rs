@@ -28,13 +28,14 @@ fn evaluate(model: &UrdfModel, base: &str, tip: &str) -> Result<DMatrix<f64>, Mo
     chain.check_coordinates(&q, Some(&q))?;
     let (_, jac) = chain.forward_alloc(&q);
     assert!(finite(&jac));
-    let mut dynamics = ChainDynamics::new(model, &chain)?;
+    let dynamics = ChainDynamics::new(model, &chain)?;
+    let mut data = dynamics.new_data();
     let mut a = DMatrix::zeros(n, n);
-    dynamics.mass_matrix(&q, &mut a);
+    dynamics.mass_matrix(&mut data, &q, &mut a);
     let mut g = vec![0.0; n];
-    dynamics.gravity_torque(&q, &mut g);
+    dynamics.gravity_torque(&mut data, &q, &mut g);
     let mut b = vec![0.0; n];
-    dynamics.bias(&q, &q, &mut b);
+    dynamics.bias(&mut data, &q, &q, &mut b);
     assert!(finite(&a) && g.iter().chain(&b).all(|v| v.is_finite()));
     Ok(a)
 }
