@@ -1,0 +1,320 @@
+"""MuJoCo model of a URDF robot with a tool sphere and a table, for cross-checking ucm.
+
+Needs ``pip install mujoco``. Units: SI. Contact mapping (why and how): docs/python.md,
+"MuJoCo contact".
+
+MuJoCo's contact is a soft constraint, not a spring-damper. For a frictionless contact
+(condim 1) with impedance ``d`` (solimp), reference acceleration ``a_ref = -b v - k r``
+(solref given as ``(-k, -b)``) and inverse effective mass ``A = J_n M^{-1} J_nᵀ`` along the
+normal, the penetration ``r`` obeys ``r̈ + d (b ṙ + k r) = (1 - d) a0`` (``a0``: the
+unconstrained acceleration into the surface), so the contact force is
+``f = (1 - d) (K r + D ṙ) + d · (the force of a rigid contact)`` with
+
+    k = (1 - d) A K / d,    b = (1 - d) A D / d.
+
+With ``d`` small the force is the spring-damper ``K r + D ṙ`` up to ``d`` (default
+``d = 0.01``: 1 %), its static stiffness is ``K`` exactly, and the contact's natural frequency
+is ``sqrt(1 - d)`` times the physical one. ``A`` is evaluated at the configuration where the
+model is built (the tool 1 cm above the table); it changes with the configuration, so ``K``
+and ``D`` hold there and approximately nearby. :func:`table_model` records the values.
+"""
+
+from __future__ import annotations
+
+import os
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from typing import Optional, Sequence
+
+import numpy as np
+
+try:  # MuJoCo is optional for the package, required for this module.
+    import mujoco
+except ImportError as e:  # pragma: no cover - exercised only without mujoco
+    raise ImportError("ucm.mj needs MuJoCo: pip install mujoco") from e
+
+#: Default contact impedance d of solimp (dimensionless, in (0, 1)).
+DEFAULT_IMPEDANCE = 0.01
+
+
+def urdf_for_mujoco(text: str, base_dir: str) -> tuple[str, list[str]]:
+    """The URDF text with what MuJoCo cannot load removed, and a list saying what was removed.
+
+    Removed: ``<visual>`` and ``<collision>`` elements whose ``<mesh>`` file is missing
+    (relative paths are resolved against ``base_dir``; ``package://`` URIs count as missing),
+    and ``<transmission>`` and ``<gazebo>`` elements. Nothing else is changed.
+    """
+    root = ET.fromstring(text)
+    dropped: list[str] = []
+    for link in root.findall("link"):
+        for kind in ("visual", "collision"):
+            for el in link.findall(kind):
+                mesh = el.find("geometry/mesh")
+                if mesh is None:
+                    continue
+                fn = mesh.get("filename", "")
+                path = fn if os.path.isabs(fn) else os.path.join(base_dir, fn)
+                if fn.startswith("package://") or not os.path.isfile(path):
+                    link.remove(el)
+                    dropped.append(f"link '{link.get('name')}': {kind} mesh '{fn}' (file missing)")
+    for tag in ("transmission", "gazebo"):
+        for el in root.findall(tag):
+            root.remove(el)
+            dropped.append(f"<{tag}> element")
+    return ET.tostring(root, encoding="unicode"), dropped
+
+
+def contact_solref(stiffness: float, damping: float, inv_mass: float,
+                   impedance: float = DEFAULT_IMPEDANCE) -> tuple[list[float], list[float]]:
+    """solref and solimp for a contact of ``stiffness`` N/m and ``damping`` N·s/m at a point
+    whose inverse effective mass along the normal is ``inv_mass`` 1/kg (see the module doc).
+
+    Returns ``([-k, -b], [d, d, width, 0.5, 2])`` (MuJoCo's direct stiffness/damping form,
+    constant impedance ``d``).
+    """
+    if not (stiffness > 0 and damping >= 0 and inv_mass > 0 and 0 < impedance < 1):
+        raise ValueError(
+            f"need stiffness > 0, damping >= 0, inv_mass > 0, 0 < impedance < 1; got "
+            f"{stiffness}, {damping}, {inv_mass}, {impedance}")
+    d = impedance
+    k = (1 - d) * inv_mass * stiffness / d
+    b = (1 - d) * inv_mass * damping / d
+    return [-k, -b], [d, d, 0.001, 0.5, 2.0]
+
+
+@dataclass
+class TableModel:
+    """A compiled MuJoCo model of a robot with a tool sphere and a table, and its bookkeeping."""
+
+    model: "mujoco.MjModel"
+    data: "mujoco.MjData"
+    #: qpos addresses of the chain's joints, in the order of ``ucm.Robot.joint_names``.
+    qpos: np.ndarray
+    #: dof (qvel, qfrc) addresses, same order.
+    dof: np.ndarray
+    #: The tool sphere's geom id.
+    tool_geom: int
+    #: The tool site's id (the sphere's centre, the ucm chain's end point).
+    tool_site: int
+    #: The table plane's geom id.
+    table_geom: int
+    #: A point of the table surface, world axes, m.
+    point: np.ndarray
+    #: The table's outward unit normal, world axes.
+    normal: np.ndarray
+    #: Tool sphere radius, m.
+    radius: float
+    #: Contact stiffness N/m and damping N·s/m the solref was computed for.
+    stiffness: float
+    damping: float
+    #: Inverse effective mass along the normal at the build configuration, 1/kg.
+    inv_mass: float
+    solref: list[float]
+    solimp: list[float]
+    #: What was removed from the URDF or locked (joints not on the chain).
+    dropped: list[str] = field(default_factory=list)
+
+    def set_state(self, q: Sequence[float], qd: Optional[Sequence[float]] = None) -> None:
+        """Sets the chain's joint positions (rad) and velocities (rad/s) and runs forward."""
+        self.data.qpos[self.qpos] = q
+        self.data.qvel[self.dof] = 0.0 if qd is None else qd
+        mujoco.mj_forward(self.model, self.data)
+
+    def q(self) -> np.ndarray:
+        """Joint positions in chain order, rad."""
+        return self.data.qpos[self.qpos].copy()
+
+    def qd(self) -> np.ndarray:
+        """Joint velocities in chain order, rad/s."""
+        return self.data.qvel[self.dof].copy()
+
+    def tool_position(self) -> np.ndarray:
+        """World position of the tool point (the sphere's centre), m."""
+        return self.data.site_xpos[self.tool_site].copy()
+
+    def contact_force(self) -> np.ndarray:
+        """Force the robot exerts on the table at the tool, world axes, N (3,).
+
+        The sum over the tool sphere's contacts of MuJoCo's contact force (``mj_contactForce``),
+        with the sign of the ucm convention (pressing down gives a negative z).
+        """
+        f = np.zeros(3)
+        buf = np.zeros(6)
+        d = self.data
+        for i in range(d.ncon):
+            c = d.contact[i]
+            g1, g2 = c.geom[0], c.geom[1]
+            if self.tool_geom not in (g1, g2):
+                continue
+            mujoco.mj_contactForce(self.model, d, i, buf)
+            frame = np.asarray(c.frame).reshape(3, 3)
+            on_g2 = frame.T @ buf[:3]  # the force geom1 exerts on geom2, world axes
+            on_tool = on_g2 if g2 == self.tool_geom else -on_g2
+            f -= on_tool
+        return f
+
+    def penetration(self) -> float:
+        """How far the tool sphere is inside the table, m (0 when not touching)."""
+        gap = float(self.normal @ (self.tool_position() - self.point)) - self.radius
+        return max(0.0, -gap)
+
+
+def table_model(urdf_path: str, robot, q0: Sequence[float], *, stiffness: float = 10_000.0,
+                damping: float = 100.0, gap: float = 0.01, radius: float = 0.01,
+                timestep: float = 1e-4, impedance: float = DEFAULT_IMPEDANCE,
+                normal: Sequence[float] = (0.0, 0.0, 1.0)) -> TableModel:
+    """The URDF in MuJoCo with a tool sphere and a table plane below it.
+
+    - ``robot``: the ``ucm.Robot`` of the same URDF; its chain's joints are kept, every other
+      joint is removed (the bodies become rigidly attached, as ucm's dynamics treats them),
+      and listed in ``dropped``.
+    - A sphere of ``radius`` m (massless: inertias come from the URDF only) centred on the
+      tool point (the tip link plus ``robot.tool_offset``), colliding only with the table.
+    - The table: a plane with outward ``normal`` (world axes, default +z: a table) whose
+      surface is ``gap`` m (default 1 cm) from the sphere at ``q0``.
+    - Contact: frictionless (condim 1), solref/solimp from ``stiffness`` N/m (default 10 000)
+      and ``damping`` N·s/m (default 100) by :func:`contact_solref` at ``q0``.
+    - ``timestep`` s (default 1e-4: ten MuJoCo steps per 1 kHz control period), gravity
+      −9.81 m/s² along world z, semi-implicit Euler.
+    """
+    with open(urdf_path, encoding="utf-8") as fh:
+        text, dropped = urdf_for_mujoco(fh.read(), os.path.dirname(os.path.abspath(urdf_path)))
+    spec = mujoco.MjSpec.from_string(text)
+    spec.compiler.fusestatic = False
+    spec.compiler.discardvisual = True
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+    spec.option.timestep = timestep
+    spec.option.gravity = [0.0, 0.0, -9.81]
+    chain = set(robot.joint_names)
+    for j in list(spec.joints):
+        if j.name not in chain:
+            dropped.append(f"joint '{j.name}' (not on the chain {robot.base} -> {robot.tip}): locked")
+            spec.delete(j)
+    for g in spec.geoms:  # the URDF's own collision shapes touch nothing
+        g.contype = 0
+        g.conaffinity = 0
+    tip = spec.body(robot.tip)
+    if tip is None:
+        raise ValueError(f"{urdf_path}: MuJoCo has no body '{robot.tip}'")
+    off = [float(v) for v in robot.tool_offset]
+    sphere = tip.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[radius, 0, 0], pos=off,
+                          contype=1, conaffinity=0, condim=1, name="ucm_tool")
+    site = tip.add_site(pos=off, name="ucm_tool_site")
+    plane = spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2, 2, 0.01],
+                                    pos=[0, 0, -10.0], contype=0, conaffinity=1, condim=1,
+                                    name="ucm_table")
+    del sphere, site
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    qpos = np.array([model.jnt_qposadr[model.joint(n).id] for n in robot.joint_names])
+    dof = np.array([model.jnt_dofadr[model.joint(n).id] for n in robot.joint_names])
+    tool_geom = model.geom("ucm_tool").id
+    tool_site = model.site("ucm_tool_site").id
+    table_geom = model.geom("ucm_table").id
+    data.qpos[qpos] = q0
+    mujoco.mj_forward(model, data)
+    p = data.site_xpos[tool_site].copy()
+    nrm = np.asarray(normal, dtype=float)
+    nrm = nrm / np.linalg.norm(nrm)
+    point = p - (radius + gap) * nrm
+    # Inverse effective mass along the normal at the tool, MuJoCo's own M(q0).
+    jacp = np.zeros((3, model.nv))
+    mujoco.mj_jacSite(model, data, jacp, None, tool_site)
+    jn = nrm @ jacp
+    minv_jn = np.zeros(model.nv)
+    mujoco.mj_solveM(model, data, minv_jn.reshape(1, -1), jn.reshape(1, -1))
+    inv_mass = float(jn @ minv_jn)
+    solref, solimp = contact_solref(stiffness, damping, inv_mass, impedance)
+    model.geom_pos[table_geom] = point
+    quat = np.zeros(4)
+    mujoco.mju_quatZ2Vec(quat, nrm)
+    model.geom_quat[table_geom] = quat
+    for g in (tool_geom, table_geom):
+        model.geom_solref[g] = solref
+        model.geom_solimp[g] = solimp
+    mujoco.mj_forward(model, data)
+    return TableModel(model=model, data=data, qpos=qpos, dof=dof, tool_geom=tool_geom,
+                      tool_site=tool_site, table_geom=table_geom, point=point, normal=nrm,
+                      radius=radius,
+                      stiffness=stiffness, damping=damping, inv_mass=inv_mass, solref=solref,
+                      solimp=solimp, dropped=dropped)
+
+
+def run_task(tm: TableModel, robot, ctrl, reference, duration: float, q0: Sequence[float],
+             force_axis: int = 2, name: str = "table") -> dict:
+    """Runs ``ctrl`` (a ``ucm.Controller`` on the "pose" task) in MuJoCo at its period.
+
+    Each period: the joint state from MuJoCo (exact ``qpos``, ``qvel``), the reference at
+    ``t``, the contact force (:meth:`TableModel.contact_force`, fed to the controller with
+    force_source "sensor"; nothing with "rfob"), one ``step``, the torque held over
+    ``ctrl.dt / timestep`` MuJoCo steps (``qfrc_applied``). Returns the record: ``time`` and
+    the columns of ``ucm simulate``'s arm runs (``x, y, z`` tool position after the period,
+    ``x_ref, y_ref, z_ref``, ``fx, fy, fz``, ``f_used``, ``f_ref``, ``mode``, ``contact``,
+    ``position_error``, ``tangential_error``, ``tau``), ``diverged``, and ``metrics`` of
+    :func:`ucm.tasks.arm_metrics`.
+    """
+    from .tasks import arm_metrics
+
+    m, d = tm.model, tm.data
+    dt = ctrl.dt
+    sub = max(1, int(round(dt / m.opt.timestep)))
+    tm.set_state(q0)
+    x0 = robot.task_coordinates(q0, "pose")
+    steps = int(round(duration / dt))
+    n = robot.dof
+    cols = {k: np.full(steps, np.nan) for k in (
+        "x", "y", "z", "x_ref", "y_ref", "z_ref", "fx", "fy", "fz", "f_used", "f_ref",
+        "mode", "contact", "position_error", "tangential_error")}
+    tau_rec = np.zeros((steps, n))
+    time = np.arange(steps) * dt
+    sensor = ctrl.force_source == "sensor"
+    force6 = np.zeros(6)
+    f_world = tm.contact_force()
+    diverged = False
+    kept = steps
+    for k in range(steps):
+        t = k * dt
+        q = d.qpos[tm.qpos]
+        qd = d.qvel[tm.dof]
+        r = reference(t, x0)
+        if sensor:
+            force6[:3] = f_world
+        tau = ctrl.step(q, qd, r["x"], r["xd"], r["xdd"], r["f_pos"], r["f_neg"],
+                        force6 if sensor else None)
+        err = robot.position(q) - r["x"][:3]
+        d.qfrc_applied[tm.dof] = tau
+        touching = False
+        for _ in range(sub):
+            mujoco.mj_step(m, d)
+            touching = touching or any(
+                tm.tool_geom in (d.contact[i].geom[0], d.contact[i].geom[1]) for i in range(d.ncon))
+        f_world = tm.contact_force()
+        qn, qdn = d.qpos[tm.qpos], d.qvel[tm.dof]
+        if not (np.all(np.isfinite(qn)) and np.all(np.isfinite(qdn))
+                and np.max(np.abs(qn)) <= 1e3 and np.max(np.abs(qdn)) <= 1e3):
+            diverged = True
+        p = tm.tool_position()
+        mode = {"position": 0.0, "force+": 1.0, "force-": -1.0}[ctrl.mode[force_axis]]
+        f_ref = r["f_neg"][force_axis] if mode < 0 else (
+            r["f_pos"][force_axis] if mode > 0 else np.nan)
+        tan = err.copy()
+        tan[force_axis] = 0.0
+        for key, v in (("x", p[0]), ("y", p[1]), ("z", p[2]), ("x_ref", r["x"][0]),
+                       ("y_ref", r["x"][1]), ("z_ref", r["x"][2]), ("fx", f_world[0]),
+                       ("fy", f_world[1]), ("fz", f_world[2]),
+                       ("f_used", ctrl.force[force_axis]), ("f_ref", f_ref), ("mode", mode),
+                       ("contact", 1.0 if touching else 0.0),
+                       ("position_error", float(np.linalg.norm(err))),
+                       ("tangential_error", float(np.linalg.norm(tan)))):
+            cols[key][k] = v
+        tau_rec[k] = tau
+        if diverged:
+            kept = k + 1
+            break
+    cols = {key: v[:kept] for key, v in cols.items()}
+    cols["tau"] = tau_rec[:kept]
+    time = time[:kept]
+    metrics = arm_metrics(time, cols, force_axis)
+    metrics["diverged"] = diverged
+    return {"scenario": name, "controller": "umc", "force_source": ctrl.force_source,
+            "time": time, "columns": cols, "metrics": metrics}

@@ -1,0 +1,522 @@
+//! `ucm.Controller`: the universal motion controller on a robot's task.
+
+use numpy::PyArray1;
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use ucm_core::{AxisMode, ForceSource, TickInput, TickOutput, Umc, UmcParams};
+use ucm_kinematics::{ChainDynamics, ModelInertia, ModelTorque, Pose6, Position3};
+
+use crate::args::{read_broadcast, read_into, read_scalar};
+use crate::robot::Robot;
+
+/// Default `F⁺_ref` on linear task axes, N (`F⁻_ref` is its negative).
+pub const DEFAULT_FORCE: f64 = 10.0;
+/// Default `F⁺_ref` on angular task axes, N·m.
+pub const DEFAULT_TORQUE: f64 = 5.0;
+
+/// The controller's gains for a chain: **the one place where the Python `Controller`'s
+/// default gains are derived.**
+///
+/// Today this is the rule of the URDF arm scenarios of `ucm simulate` (`panda_table`,
+/// `ur5_wall`, `ucm_robots::arm`): gains scaled from the paper's Table 1 for a 1 kHz loop,
+/// `C = 20 /s`, `K = 400 /s`, `g_d = g_σ = 600 rad/s`, `ρ = 0.01 (m/s)/N`, `D_en = 100 N·s/m`
+/// (`ρ D_en = 1`, so `α = I` in both modes), speed-governor bandwidth 200 rad/s, torque limits
+/// from the URDF's effort limits. When `ucm simulate table` (issue 13) derives its gains from
+/// the chain, this function switches to that rule with a one-line change.
+pub fn derived_params(robot: &Robot, task: usize, dt: f64) -> UmcParams {
+    let n = robot.chain.dof();
+    let mut p = UmcParams::new(n, task);
+    p.dt = dt;
+    p.c = vec![20.0; task];
+    p.k = vec![400.0; task];
+    p.dob_bandwidth = vec![600.0; n];
+    p.sigma_bandwidth = vec![600.0; task];
+    p.rho = vec![0.01; task];
+    p.d_en = vec![100.0; task];
+    p.anti_windup.governor_bandwidth = 200.0;
+    p.torque_limit = robot
+        .limits()
+        .iter()
+        .map(|l| {
+            if l.effort.is_finite() && l.effort > 0.0 {
+                l.effort
+            } else {
+                f64::INFINITY
+            }
+        })
+        .collect();
+    p
+}
+
+type Model = (ModelInertia, ModelTorque);
+
+/// The two task kinds, as concrete types (no trait objects in the tick).
+enum Inner {
+    Position(Umc<Position3, ModelInertia, ModelTorque>),
+    Pose(Umc<Pose6, ModelInertia, ModelTorque>),
+}
+
+impl Inner {
+    fn step(&mut self, input: &TickInput<'_>, out: &mut TickOutput) -> Result<(), ucm_core::TickError> {
+        match self {
+            Self::Position(u) => u.step(input, out),
+            Self::Pose(u) => u.step(input, out),
+        }
+    }
+    fn reset(&mut self) {
+        match self {
+            Self::Position(u) => u.reset(),
+            Self::Pose(u) => u.reset(),
+        }
+    }
+    fn params(&self) -> &UmcParams {
+        match self {
+            Self::Position(u) => u.params(),
+            Self::Pose(u) => u.params(),
+        }
+    }
+    fn new_output(&self) -> TickOutput {
+        match self {
+            Self::Position(u) => u.new_output(),
+            Self::Pose(u) => u.new_output(),
+        }
+    }
+}
+
+/// Where the contact force comes from.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Source {
+    Sensor,
+    Rfob,
+}
+
+/// The universal motion controller (paper (3)-(29)) on a robot's task.
+///
+/// Build once (all buffers are allocated here), then call `step` every control period.
+#[pyclass(module = "ucm", name = "Controller")]
+pub struct Controller {
+    inner: Inner,
+    out: TickOutput,
+    source: Source,
+    task: &'static str,
+    n: usize,
+    m: usize,
+    coords: usize,
+    dt: f64,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    x_ref: Vec<f64>,
+    xd_ref: Vec<f64>,
+    xdd_ref: Vec<f64>,
+    f_pos: Vec<f64>,
+    f_neg: Vec<f64>,
+    force: Vec<f64>,
+    default_f_pos: Vec<f64>,
+    default_f_neg: Vec<f64>,
+    fault: Option<String>,
+}
+
+/// Names accepted as keyword overrides, for the error message.
+const OVERRIDES: &str = "c, k, rho, d_en, dob_bandwidth, sigma_bandwidth, rfob_bandwidth, \
+    torque_limit, torque_rate_limit, saturated_speed_limit, governor_bandwidth, \
+    soft_start_speed, soft_start_bandwidth, null_space_stiffness, null_space_damping, \
+    singularity_damping, safe_damping, f_pos, f_neg";
+
+fn models(robot: &Robot) -> PyResult<Model> {
+    let d: &ChainDynamics = robot.dynamics()?;
+    Ok((ModelInertia(d.clone()), ModelTorque::new(d.clone())))
+}
+
+#[pymethods]
+impl Controller {
+    /// `Controller(robot, task="position", dt=1e-3, q0=None, force_source="sensor",
+    /// **overrides)`.
+    ///
+    /// - `task`: "position" (tool position, 3 axes: x, y, z) or "pose" (position and
+    ///   orientation, 6 axes; `x_ref` is x, y, z, then a unit quaternion x, y, z, w).
+    /// - `dt`: control period, s (default 1e-3, 1 kHz).
+    /// - `q0`: posture of the null-space task, rad (default: q at the first step).
+    /// - `force_source`: "sensor" (pass `force` to every `step`) or "rfob" (the controller's
+    ///   reaction force observer; `force` must be None).
+    /// - `overrides`: any of the gains (a number, broadcast, or one value per axis/joint):
+    ///   `c` 1/s, `k` 1/s, `rho` (m/s)/N, `d_en` N·s/m, `dob_bandwidth` rad/s,
+    ///   `sigma_bandwidth` rad/s, `rfob_bandwidth` rad/s (default 600), `torque_limit` N·m,
+    ///   `torque_rate_limit` N·m/s, `saturated_speed_limit` m/s, `governor_bandwidth` rad/s,
+    ///   `soft_start_speed` m/s, `soft_start_bandwidth` rad/s, `null_space_stiffness` 1/s²,
+    ///   `null_space_damping` 1/s, `singularity_damping`, `safe_damping` 1/s; and the default
+    ///   force references of `step`: `f_pos` N (> 0, default 10 N, 5 N·m on angular axes),
+    ///   `f_neg` N (< 0, default −f_pos).
+    ///
+    /// Defaults: `derived_params` (the rule of the URDF arm scenarios of `ucm simulate`).
+    #[new]
+    #[pyo3(signature = (robot, task="position", dt=1e-3, q0=None, force_source="sensor", **overrides))]
+    fn new(
+        robot: PyRef<'_, Robot>,
+        task: &str,
+        dt: f64,
+        q0: Option<&Bound<'_, PyAny>>,
+        force_source: &str,
+        overrides: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let n = robot.chain.dof();
+        let (task, m, coords) = match task {
+            "position" => ("position", 3, 3),
+            "pose" => ("pose", 6, 7),
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "task must be \"position\" or \"pose\", got {other:?}"
+                )));
+            }
+        };
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "dt must be a positive finite period in s, got {dt}"
+            )));
+        }
+        let source = match force_source {
+            "sensor" => Source::Sensor,
+            "rfob" => Source::Rfob,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "force_source must be \"sensor\" or \"rfob\", got {other:?}"
+                )));
+            }
+        };
+        let mut p = derived_params(&robot, m, dt);
+        let mut rfob_bandwidth = 600.0;
+        let lin = m.min(3);
+        let mut f_pos: Vec<f64> = (0..m)
+            .map(|i| if i < lin { DEFAULT_FORCE } else { DEFAULT_TORQUE })
+            .collect();
+        let mut f_neg: Option<Vec<f64>> = None;
+        if let Some(q0) = q0 {
+            let mut v = vec![0.0; n];
+            read_into("q0", q0, &mut v)?;
+            p.null_space.posture = Some(v);
+        }
+        if let Some(kw) = overrides {
+            for (key, value) in kw.iter() {
+                let key: String = key.extract()?;
+                let v = &value;
+                let k = key.as_str();
+                match k {
+                    "c" => p.c = read_broadcast(k, v, m)?,
+                    "k" => p.k = read_broadcast(k, v, m)?,
+                    "rho" => p.rho = read_broadcast(k, v, m)?,
+                    "d_en" => p.d_en = read_broadcast(k, v, m)?,
+                    "dob_bandwidth" => p.dob_bandwidth = read_broadcast(k, v, n)?,
+                    "sigma_bandwidth" => p.sigma_bandwidth = read_broadcast(k, v, m)?,
+                    "rfob_bandwidth" => rfob_bandwidth = read_scalar(k, v)?,
+                    "torque_limit" => p.torque_limit = read_broadcast(k, v, n)?,
+                    "torque_rate_limit" => p.torque_rate_limit = read_broadcast(k, v, n)?,
+                    "saturated_speed_limit" => {
+                        p.anti_windup.saturated_speed_limit = read_broadcast(k, v, m)?
+                    }
+                    "governor_bandwidth" => p.anti_windup.governor_bandwidth = read_scalar(k, v)?,
+                    "soft_start_speed" => p.soft_start_speed = read_broadcast(k, v, m)?,
+                    "soft_start_bandwidth" => p.soft_start_bandwidth = read_scalar(k, v)?,
+                    "null_space_stiffness" => p.null_space.stiffness = read_scalar(k, v)?,
+                    "null_space_damping" => p.null_space.damping = read_scalar(k, v)?,
+                    "singularity_damping" => p.singularity_damping = read_scalar(k, v)?,
+                    "safe_damping" => p.safe_damping = read_scalar(k, v)?,
+                    "f_pos" => f_pos = read_broadcast(k, v, m)?,
+                    "f_neg" => f_neg = Some(read_broadcast(k, v, m)?),
+                    _ => {
+                        return Err(PyTypeError::new_err(format!(
+                            "Controller() got an unexpected keyword argument '{k}' (gains: {OVERRIDES})"
+                        )));
+                    }
+                }
+            }
+        }
+        let f_neg = f_neg.unwrap_or_else(|| f_pos.iter().map(|f| -f).collect());
+        check_forces(&f_pos, &f_neg)?;
+        p.force_source = match source {
+            Source::Sensor => ForceSource::Measured,
+            Source::Rfob => ForceSource::ReactionObserver {
+                bandwidth: rfob_bandwidth,
+            },
+        };
+        let (inertia, torque) = models(&robot)?;
+        let chain = robot.chain.clone();
+        let perr = |e: ucm_core::ParamError| PyValueError::new_err(format!("controller parameters: {e}"));
+        let inner = match task {
+            "position" => Inner::Position(
+                Umc::with_model(Position3::new(chain), inertia, torque, p).map_err(perr)?,
+            ),
+            _ => Inner::Pose(Umc::with_model(Pose6::new(chain), inertia, torque, p).map_err(perr)?),
+        };
+        let out = inner.new_output();
+        Ok(Self {
+            inner,
+            out,
+            source,
+            task,
+            n,
+            m,
+            coords,
+            dt,
+            q: vec![0.0; n],
+            qd: vec![0.0; n],
+            x_ref: vec![0.0; coords],
+            xd_ref: vec![0.0; m],
+            xdd_ref: vec![0.0; m],
+            f_pos: f_pos.clone(),
+            f_neg: f_neg.clone(),
+            force: vec![0.0; m],
+            default_f_pos: f_pos,
+            default_f_neg: f_neg,
+            fault: None,
+        })
+    }
+
+    /// One control period: the joint torque command T of (4), N·m (N), numpy (n,).
+    ///
+    /// - `q` rad (m), `qd` rad/s (m/s): joint state, length n.
+    /// - `x_ref`: task reference (3 for "position", 7 for "pose"), m (and quaternion x, y, z, w).
+    /// - `xd_ref`, `xdd_ref`: reference velocity m/s (rad/s) and acceleration m/s² (rad/s²),
+    ///   length m (3 or 6); default zeros.
+    /// - `f_pos` (> 0), `f_neg` (< 0): F⁺_ref and F⁻_ref per task axis, N (N·m); default the
+    ///   controller's.
+    /// - `force`: the contact force the robot exerts, per task axis, N (N·m) (positive when it
+    ///   presses in the positive direction); required with force_source "sensor", must be None
+    ///   with "rfob".
+    ///
+    /// Raises `ValueError` naming the argument on a wrong length or a non-finite value. If the
+    /// controller itself faults (it never should on valid input), the returned torque is its
+    /// finite safe torque and `fault` says why.
+    #[pyo3(signature = (q, qd, x_ref, xd_ref=None, xdd_ref=None, f_pos=None, f_neg=None, force=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        x_ref: &Bound<'py, PyAny>,
+        xd_ref: Option<&Bound<'py, PyAny>>,
+        xdd_ref: Option<&Bound<'py, PyAny>>,
+        f_pos: Option<&Bound<'py, PyAny>>,
+        f_neg: Option<&Bound<'py, PyAny>>,
+        force: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        read_into("q", q, &mut self.q)?;
+        read_into("qd", qd, &mut self.qd)?;
+        read_into("x_ref", x_ref, &mut self.x_ref)?;
+        opt_into("xd_ref", xd_ref, &mut self.xd_ref, None)?;
+        opt_into("xdd_ref", xdd_ref, &mut self.xdd_ref, None)?;
+        opt_into("f_pos", f_pos, &mut self.f_pos, Some(&self.default_f_pos))?;
+        opt_into("f_neg", f_neg, &mut self.f_neg, Some(&self.default_f_neg))?;
+        if f_pos.is_some() || f_neg.is_some() {
+            check_forces(&self.f_pos, &self.f_neg)?;
+        }
+        match (self.source, force) {
+            (Source::Sensor, Some(f)) => read_into("force", f, &mut self.force)?,
+            (Source::Sensor, None) => {
+                return Err(PyValueError::new_err(
+                    "force is required with force_source=\"sensor\" (the measured contact force per task axis, N)",
+                ));
+            }
+            (Source::Rfob, Some(_)) => {
+                return Err(PyValueError::new_err(
+                    "force must be None with force_source=\"rfob\" (the controller estimates it)",
+                ));
+            }
+            (Source::Rfob, None) => {}
+        }
+        let input = TickInput {
+            q: &self.q,
+            qd: &self.qd,
+            x_ref: &self.x_ref,
+            xd_ref: &self.xd_ref,
+            xdd_ref: &self.xdd_ref,
+            f_pos: &self.f_pos,
+            f_neg: &self.f_neg,
+            force: match self.source {
+                Source::Sensor => Some(&self.force),
+                Source::Rfob => None,
+            },
+            dt: self.dt,
+        };
+        self.fault = self.inner.step(&input, &mut self.out).err().map(|e| e.to_string());
+        Ok(PyArray1::from_slice(py, &self.out.torque))
+    }
+
+    /// Forgets the observers' state; the next `step` starts like the first one.
+    fn reset(&mut self) {
+        self.inner.reset();
+        self.fault = None;
+    }
+
+    /// Per task axis, the branch of (27) the last step took: "position", "force+" (pressing
+    /// in the positive direction, regulating F⁺_ref) or "force-".
+    #[getter]
+    fn mode(&self) -> Vec<&'static str> {
+        self.out
+            .mode
+            .iter()
+            .map(|m| match m {
+                AxisMode::Position => "position",
+                AxisMode::ForcePositive => "force+",
+                AxisMode::ForceNegative => "force-",
+            })
+            .collect()
+    }
+
+    /// The contact force the last step used in (28), measured or estimated by the RFOB, per
+    /// task axis, N (N·m), numpy (m,).
+    #[getter]
+    fn force<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.out.force)
+    }
+
+    /// Why the last step fell back to the safe torque, or None.
+    #[getter]
+    fn fault(&self) -> Option<String> {
+        self.fault.clone()
+    }
+
+    /// Number of joints n.
+    #[getter]
+    fn dof(&self) -> usize {
+        self.n
+    }
+
+    /// Number of task axes m (3 or 6).
+    #[getter]
+    fn task_axes(&self) -> usize {
+        self.m
+    }
+
+    /// Length of `x_ref` (3 or 7).
+    #[getter]
+    fn task_coords(&self) -> usize {
+        self.coords
+    }
+
+    /// "position" or "pose".
+    #[getter]
+    fn task(&self) -> &'static str {
+        self.task
+    }
+
+    /// "sensor" or "rfob".
+    #[getter]
+    fn force_source(&self) -> &'static str {
+        match self.source {
+            Source::Sensor => "sensor",
+            Source::Rfob => "rfob",
+        }
+    }
+
+    /// Control period, s.
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// The gains in use, dict (units as in the constructor's overrides).
+    fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let p = self.inner.params();
+        let d = PyDict::new(py);
+        d.set_item("dt", p.dt)?;
+        d.set_item("c", p.c.clone())?;
+        d.set_item("k", p.k.clone())?;
+        d.set_item("rho", p.rho.clone())?;
+        d.set_item("d_en", p.d_en.clone())?;
+        d.set_item("dob_bandwidth", p.dob_bandwidth.clone())?;
+        d.set_item("sigma_bandwidth", p.sigma_bandwidth.clone())?;
+        if let ForceSource::ReactionObserver { bandwidth } = p.force_source {
+            d.set_item("rfob_bandwidth", bandwidth)?;
+        }
+        d.set_item("torque_limit", p.torque_limit.clone())?;
+        d.set_item("torque_rate_limit", p.torque_rate_limit.clone())?;
+        d.set_item(
+            "saturated_speed_limit",
+            p.anti_windup.saturated_speed_limit.clone(),
+        )?;
+        d.set_item("governor_bandwidth", p.anti_windup.governor_bandwidth)?;
+        d.set_item("soft_start_speed", p.soft_start_speed.clone())?;
+        d.set_item("soft_start_bandwidth", p.soft_start_bandwidth)?;
+        d.set_item("null_space_stiffness", p.null_space.stiffness)?;
+        d.set_item("null_space_damping", p.null_space.damping)?;
+        d.set_item("singularity_damping", p.singularity_damping)?;
+        d.set_item("safe_damping", p.safe_damping)?;
+        d.set_item("f_pos", self.default_f_pos.clone())?;
+        d.set_item("f_neg", self.default_f_neg.clone())?;
+        Ok(d)
+    }
+
+    /// The last step's diagnostics, dict of numpy arrays: `x` (task coordinates), `e`
+    /// (task error of (26)), `xd`, `s`, `eta` (27), `sigma_x` (28), `sigma_q` (29), `alpha`
+    /// (15), `t_dis_hat` (3), `qdd_des` (22), `torque`, `force`; and the flags
+    /// `torque_saturated`, `speed_limited`.
+    fn diagnostics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let o = &self.out;
+        let d = PyDict::new(py);
+        for (k, v) in [
+            ("x", &o.x),
+            ("e", &o.e),
+            ("xd", &o.xd),
+            ("s", &o.s),
+            ("eta", &o.eta),
+            ("sigma_x", &o.sigma_x),
+            ("sigma_q", &o.sigma_q),
+            ("alpha", &o.alpha),
+            ("t_dis_hat", &o.t_dis_hat),
+            ("qdd_des", &o.qdd_des),
+            ("torque", &o.torque),
+            ("force", &o.force),
+        ] {
+            d.set_item(k, PyArray1::from_slice(py, v))?;
+        }
+        d.set_item("torque_saturated", o.torque_saturated)?;
+        d.set_item("speed_limited", o.speed_limited)?;
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Controller(task={:?}, dof={}, dt={}, force_source={:?})",
+            self.task,
+            self.n,
+            self.dt,
+            self.force_source()
+        )
+    }
+}
+
+fn opt_into(
+    name: &str,
+    obj: Option<&Bound<'_, PyAny>>,
+    buf: &mut [f64],
+    default: Option<&[f64]>,
+) -> PyResult<()> {
+    match (obj, default) {
+        (Some(o), _) => read_into(name, o, buf),
+        (None, Some(d)) => {
+            buf.copy_from_slice(d);
+            Ok(())
+        }
+        (None, None) => {
+            buf.fill(0.0);
+            Ok(())
+        }
+    }
+}
+
+fn check_forces(f_pos: &[f64], f_neg: &[f64]) -> PyResult<()> {
+    if let Some(i) = f_pos.iter().position(|f| *f <= 0.0) {
+        return Err(PyValueError::new_err(format!(
+            "f_pos[{i}] must be > 0 N, got {}",
+            f_pos[i]
+        )));
+    }
+    if let Some(i) = f_neg.iter().position(|f| *f >= 0.0) {
+        return Err(PyValueError::new_err(format!(
+            "f_neg[{i}] must be < 0 N, got {}",
+            f_neg[i]
+        )));
+    }
+    Ok(())
+}

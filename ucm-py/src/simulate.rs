@@ -1,0 +1,285 @@
+//! `ucm.simulate`: the scenarios of `ucm simulate`, through the same Rust functions
+//! (`ucm_robots::scenario::run_scenario`, `ucm_robots::arm::run_arm_scenario`), returning the
+//! object `ucm simulate SCENARIO --json` prints.
+
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use ucm_robots::arm::{ArmOptions, ArmScenario, run_arm_scenario};
+use ucm_robots::record::RunRecord;
+use ucm_robots::scenario::{
+    ForceFeed, Scenario, ScenarioOptions, TorqueLimit, run_scenario, tuned_params,
+};
+
+use crate::args::read_scalar;
+
+/// Scenarios `simulate` knows (those of `ucm simulate`).
+const SCENARIOS: &str = "exp1, exp2, exp3, planar2_wall, panda_table, ur5_wall";
+
+/// The options of `ucm simulate`, with the CLI's defaults.
+#[derive(Default)]
+struct Opts {
+    force_source: Option<String>,
+    initial_offset: Option<[f64; 2]>,
+    inertia_scale: Option<f64>,
+    stiffness: Option<f64>,
+    nominal_stiffness: Option<f64>,
+    damping: Option<f64>,
+    delay_ticks: Option<usize>,
+    jitter: Option<f64>,
+    drop_rate: Option<f64>,
+    encoder_lines: Option<f64>,
+    ft_noise: Option<f64>,
+    torque_limit: Option<String>,
+    duration: Option<f64>,
+    seed: u64,
+    table1: bool,
+}
+
+fn parse(kw: Option<&Bound<'_, PyDict>>) -> PyResult<Opts> {
+    let mut o = Opts {
+        seed: 1,
+        ..Opts::default()
+    };
+    let Some(kw) = kw else { return Ok(o) };
+    for (key, v) in kw.iter() {
+        let key: String = key.extract()?;
+        let k = key.as_str();
+        if v.is_none() {
+            continue; // None means "the default", as an absent CLI option.
+        }
+        let string = |v: &Bound<'_, PyAny>| -> PyResult<String> {
+            v.extract::<String>()
+                .map_err(|_| PyTypeError::new_err(format!("{k} must be a string")))
+        };
+        match k {
+            "force_source" => o.force_source = Some(string(&v)?),
+            "initial_offset" => {
+                let d = crate::args::read_vec(k, &v)?;
+                if d.len() != 2 {
+                    return Err(PyValueError::new_err(format!(
+                        "initial_offset has {} values, expected 2 (dx, dy in m)",
+                        d.len()
+                    )));
+                }
+                o.initial_offset = Some([d[0], d[1]]);
+            }
+            "inertia_scale" => o.inertia_scale = Some(read_scalar(k, &v)?),
+            "stiffness" => o.stiffness = Some(read_scalar(k, &v)?),
+            "nominal_stiffness" => o.nominal_stiffness = Some(read_scalar(k, &v)?),
+            "damping" => o.damping = Some(read_scalar(k, &v)?),
+            "delay_ticks" => {
+                o.delay_ticks = Some(
+                    v.extract::<usize>()
+                        .map_err(|_| PyValueError::new_err("delay_ticks must be an integer >= 0"))?,
+                )
+            }
+            "jitter" => o.jitter = Some(read_scalar(k, &v)?),
+            "drop_rate" => o.drop_rate = Some(read_scalar(k, &v)?),
+            "encoder_lines" => o.encoder_lines = Some(read_scalar(k, &v)?),
+            "ft_noise" => o.ft_noise = Some(read_scalar(k, &v)?),
+            "torque_limit" => o.torque_limit = Some(string(&v)?),
+            "duration" => o.duration = Some(read_scalar(k, &v)?),
+            "seed" => {
+                o.seed = v
+                    .extract::<u64>()
+                    .map_err(|_| PyValueError::new_err("seed must be an integer >= 0"))?
+            }
+            "table1" => {
+                o.table1 = v
+                    .extract::<bool>()
+                    .map_err(|_| PyTypeError::new_err("table1 must be a bool"))?
+            }
+            _ => {
+                return Err(PyTypeError::new_err(format!(
+                    "simulate() got an unexpected keyword argument '{k}'"
+                )));
+            }
+        }
+    }
+    Ok(o)
+}
+
+/// The CLI's mapping of options for the pantograph scenarios (`ucm-cli/src/simulate.rs`).
+fn pantograph_options(a: &Opts) -> Result<ScenarioOptions, String> {
+    let mut o = ScenarioOptions {
+        seed: a.seed,
+        ..ScenarioOptions::default()
+    };
+    o.force_source = match a.force_source.as_deref().unwrap_or("sensor") {
+        "sensor" => ForceFeed::Sensor,
+        "rfob" => ForceFeed::Rfob,
+        "ideal" => ForceFeed::Ideal,
+        other => {
+            return Err(format!(
+                "force_source must be sensor, rfob or ideal, got `{other}`"
+            ));
+        }
+    };
+    o.initial_offset = a.initial_offset;
+    if let Some(s) = a.inertia_scale {
+        o.inertia_scale = s;
+    }
+    if let Some(k) = a.stiffness {
+        o.stiffness = k;
+    }
+    if let Some(d) = a.damping {
+        o.damping = d;
+    }
+    o.nominal_stiffness = a.nominal_stiffness;
+    if let Some(n) = a.delay_ticks {
+        if n > 1000 {
+            return Err(format!("delay_ticks {n} is unreasonable (max 1000)"));
+        }
+        o.delay_ticks = n;
+    }
+    if let Some(j) = a.jitter {
+        o.jitter = j;
+    }
+    if let Some(p) = a.drop_rate {
+        o.drop_rate = p;
+    }
+    if let Some(l) = a.encoder_lines {
+        o.encoder.lines_per_rev = l;
+    }
+    if let Some(s) = a.ft_noise {
+        if s < 0.0 {
+            return Err(format!("ft_noise must be >= 0, got {s}"));
+        }
+        o.sensor.noise_sigma = s;
+    }
+    if let Some(t) = &a.torque_limit {
+        o.torque_limit = match t.as_str() {
+            "peak" => TorqueLimit::Peak,
+            "continuous" => TorqueLimit::Continuous,
+            other => {
+                return Err(format!(
+                    "torque_limit must be peak or continuous, got `{other}`"
+                ));
+            }
+        };
+    }
+    if let Some(d) = a.duration {
+        if !(d > 0.0 && d <= 600.0) {
+            return Err(format!("duration must be in (0, 600] s, got {d}"));
+        }
+        o.duration = Some(d);
+    }
+    o.params = Some(if a.table1 {
+        ucm_core::UmcParams::paper_table1()
+    } else {
+        tuned_params()
+    });
+    Ok(o)
+}
+
+/// The CLI's checks for the arm scenarios: only `seed` and `ft_noise` apply.
+fn arm_options(a: &Opts, name: &str) -> Result<ArmOptions, String> {
+    let unsupported = [
+        ("initial_offset", a.initial_offset.is_some()),
+        ("inertia_scale", a.inertia_scale.is_some()),
+        ("stiffness", a.stiffness.is_some()),
+        ("damping", a.damping.is_some()),
+        ("nominal_stiffness", a.nominal_stiffness.is_some()),
+        ("delay_ticks", a.delay_ticks.is_some()),
+        ("jitter", a.jitter.is_some()),
+        ("drop_rate", a.drop_rate.is_some()),
+        ("encoder_lines", a.encoder_lines.is_some()),
+        ("torque_limit", a.torque_limit.is_some()),
+        ("duration", a.duration.is_some()),
+        ("table1", a.table1),
+        (
+            "force_source other than sensor",
+            a.force_source.as_deref().is_some_and(|s| s != "sensor"),
+        ),
+    ];
+    if let Some((opt, _)) = unsupported.iter().find(|(_, given)| *given) {
+        return Err(format!(
+            "{opt} is not supported for the arm scenario `{name}` (pantograph scenarios only)"
+        ));
+    }
+    let mut o = ArmOptions {
+        seed: a.seed,
+        ..ArmOptions::default()
+    };
+    if let Some(s) = a.ft_noise {
+        if s < 0.0 {
+            return Err(format!("ft_noise must be >= 0, got {s}"));
+        }
+        o.sensor.noise_sigma = s;
+    }
+    Ok(o)
+}
+
+enum Job {
+    Pantograph(Scenario, ScenarioOptions),
+    Arm(ArmScenario, ArmOptions),
+}
+
+fn run(job: Job) -> Result<RunRecord, String> {
+    match job {
+        Job::Pantograph(s, o) => run_scenario(&s, &o).map_err(|e| e.to_string()),
+        Job::Arm(s, o) => run_arm_scenario(&s, &o).map_err(|e| e.to_string()),
+    }
+}
+
+/// Runs a scenario of `ucm simulate` and returns what `ucm simulate SCENARIO --json` prints,
+/// as a dict: `scenario`, `controller`, `force_source`, and `metrics` (the metrics of
+/// docs/metrics.md, None where undefined, and flags such as `diverged` as bools).
+///
+/// `scenario`: exp1, exp2, exp3 (the paper's pantograph experiments), planar2_wall,
+/// panda_table, ur5_wall. Keyword options are those of the CLI with `_` for `-`:
+/// `force_source` ("sensor", "rfob", "ideal"), `initial_offset` ((dx, dy) m),
+/// `inertia_scale`, `stiffness` N/m, `nominal_stiffness` N/m, `damping` N·s/m, `delay_ticks`,
+/// `jitter` (fraction of the period), `drop_rate`, `encoder_lines`, `ft_noise` N,
+/// `torque_limit` ("peak", "continuous"), `duration` s, `seed` (default 1), `table1` (bool).
+/// The arm scenarios take only `seed` and `ft_noise`, as the CLI. An unknown keyword raises
+/// `TypeError`, an invalid value `ValueError`. The simulation runs without the GIL.
+#[pyfunction]
+#[pyo3(signature = (scenario, **options))]
+pub fn simulate<'py>(
+    py: Python<'py>,
+    scenario: &str,
+    options: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let a = parse(options)?;
+    let job = match scenario {
+        "exp1" | "exp2" | "exp3" => {
+            let s = match scenario {
+                "exp1" => Scenario::exp1(),
+                "exp2" => Scenario::exp2(),
+                _ => Scenario::exp3(),
+            };
+            Job::Pantograph(s, pantograph_options(&a).map_err(PyValueError::new_err)?)
+        }
+        name => match ArmScenario::by_name(name) {
+            Some(s) => {
+                let o = arm_options(&a, name).map_err(PyValueError::new_err)?;
+                Job::Arm(s, o)
+            }
+            None => {
+                return Err(PyValueError::new_err(format!(
+                    "unknown scenario `{name}` (expected one of {SCENARIOS})"
+                )));
+            }
+        },
+    };
+    let rec = py.detach(move || run(job)).map_err(PyRuntimeError::new_err)?;
+    let metrics = PyDict::new(py);
+    for (k, v) in &rec.metrics {
+        if v.is_finite() {
+            metrics.set_item(k, *v)?;
+        } else {
+            metrics.set_item(k, py.None())?;
+        }
+    }
+    for (k, v) in &rec.flags {
+        metrics.set_item(k, *v)?;
+    }
+    let d = PyDict::new(py);
+    d.set_item("scenario", &rec.scenario)?;
+    d.set_item("controller", &rec.controller)?;
+    d.set_item("force_source", &rec.force_source)?;
+    d.set_item("metrics", metrics)?;
+    Ok(d)
+}
