@@ -29,28 +29,56 @@ pub fn read_vec(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     Ok(v)
 }
 
-/// A number or a sequence of `len` numbers (a scalar is broadcast), finite.
-pub fn read_broadcast(name: &str, obj: &Bound<'_, PyAny>, len: usize) -> PyResult<Vec<f64>> {
-    if let Ok(x) = obj.extract::<f64>() {
-        scalar_finite(name, x)?;
-        return Ok(vec![x; len]);
+/// Whether `+inf` is a valid value (a limit that is switched off).
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Inf {
+    /// `+inf` accepted (NaN and `-inf` still refused).
+    Allowed,
+    /// Only finite numbers.
+    Refused,
+}
+
+/// A number or a sequence of `len` numbers (a scalar is broadcast).
+pub fn read_broadcast(
+    name: &str,
+    obj: &Bound<'_, PyAny>,
+    len: usize,
+    inf: Inf,
+) -> PyResult<Vec<f64>> {
+    let v = if let Ok(x) = obj.extract::<f64>() {
+        vec![x; len]
+    } else {
+        let v = extract_vec(name, obj)?;
+        if v.len() != len {
+            return Err(PyValueError::new_err(format!(
+                "{name} has {} values, expected {len}",
+                v.len()
+            )));
+        }
+        v
+    };
+    for (i, x) in v.iter().enumerate() {
+        let what = if len == 1 || obj.extract::<f64>().is_ok() {
+            name.to_owned()
+        } else {
+            format!("{name}[{i}]")
+        };
+        scalar_ok(&what, *x, inf)?;
     }
-    let mut v = vec![0.0; len];
-    read_into(name, obj, &mut v)?;
     Ok(v)
 }
 
-/// A finite number.
-pub fn read_scalar(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+/// A number.
+pub fn read_scalar(name: &str, obj: &Bound<'_, PyAny>, inf: Inf) -> PyResult<f64> {
     let x: f64 = obj
         .extract()
         .map_err(|_| PyTypeError::new_err(format!("{name} must be a number")))?;
-    scalar_finite(name, x)?;
+    scalar_ok(name, x, inf)?;
     Ok(x)
 }
 
-fn scalar_finite(name: &str, x: f64) -> PyResult<()> {
-    if x.is_finite() {
+fn scalar_ok(name: &str, x: f64, inf: Inf) -> PyResult<()> {
+    if x.is_finite() || (inf == Inf::Allowed && x == f64::INFINITY) {
         Ok(())
     } else {
         Err(PyValueError::new_err(format!("{name} is not finite ({x})")))

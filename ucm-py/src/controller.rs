@@ -7,9 +7,13 @@ use pyo3::types::PyDict;
 use ucm_core::{AxisMode, ForceSource, TickInput, TickOutput, Umc, UmcParams};
 use ucm_kinematics::{ChainDynamics, ModelInertia, ModelTorque, Pose6, Position3};
 
-use crate::args::{read_broadcast, read_into, read_scalar};
+use crate::args::{Inf, read_broadcast, read_into, read_scalar};
 use crate::robot::Robot;
 
+/// Default bandwidth of the reaction force observer, rad/s (gain × period = 2 at 1 kHz;
+/// with the DOB's 600 rad/s the free-motion approach of the point-mass test oscillates and
+/// grows, with 2000 it settles: `ucm-py/tests/test_controller.py`).
+pub const DEFAULT_RFOB_BANDWIDTH: f64 = 2000.0;
 /// Default `F⁺_ref` on linear task axes, N (`F⁻_ref` is its negative).
 pub const DEFAULT_FORCE: f64 = 10.0;
 /// Default `F⁺_ref` on angular task axes, N·m.
@@ -141,7 +145,7 @@ impl Controller {
     ///   reaction force observer; `force` must be None).
     /// - `overrides`: any of the gains (a number, broadcast, or one value per axis/joint):
     ///   `c` 1/s, `k` 1/s, `rho` (m/s)/N, `d_en` N·s/m, `dob_bandwidth` rad/s,
-    ///   `sigma_bandwidth` rad/s, `rfob_bandwidth` rad/s (default 600), `torque_limit` N·m,
+    ///   `sigma_bandwidth` rad/s, `rfob_bandwidth` rad/s (default 2000), `torque_limit` N·m,
     ///   `torque_rate_limit` N·m/s, `saturated_speed_limit` m/s, `governor_bandwidth` rad/s,
     ///   `soft_start_speed` m/s, `soft_start_bandwidth` rad/s, `null_space_stiffness` 1/s²,
     ///   `null_space_damping` 1/s, `singularity_damping`, `safe_damping` 1/s; and the default
@@ -184,7 +188,7 @@ impl Controller {
             }
         };
         let mut p = derived_params(&robot, m, dt);
-        let mut rfob_bandwidth = 600.0;
+        let mut rfob_bandwidth = DEFAULT_RFOB_BANDWIDTH;
         let lin = m.min(3);
         let mut f_pos: Vec<f64> = (0..m)
             .map(|i| if i < lin { DEFAULT_FORCE } else { DEFAULT_TORQUE })
@@ -201,27 +205,27 @@ impl Controller {
                 let v = &value;
                 let k = key.as_str();
                 match k {
-                    "c" => p.c = read_broadcast(k, v, m)?,
-                    "k" => p.k = read_broadcast(k, v, m)?,
-                    "rho" => p.rho = read_broadcast(k, v, m)?,
-                    "d_en" => p.d_en = read_broadcast(k, v, m)?,
-                    "dob_bandwidth" => p.dob_bandwidth = read_broadcast(k, v, n)?,
-                    "sigma_bandwidth" => p.sigma_bandwidth = read_broadcast(k, v, m)?,
-                    "rfob_bandwidth" => rfob_bandwidth = read_scalar(k, v)?,
-                    "torque_limit" => p.torque_limit = read_broadcast(k, v, n)?,
-                    "torque_rate_limit" => p.torque_rate_limit = read_broadcast(k, v, n)?,
+                    "c" => p.c = read_broadcast(k, v, m, Inf::Allowed)?,
+                    "k" => p.k = read_broadcast(k, v, m, Inf::Allowed)?,
+                    "rho" => p.rho = read_broadcast(k, v, m, Inf::Allowed)?,
+                    "d_en" => p.d_en = read_broadcast(k, v, m, Inf::Allowed)?,
+                    "dob_bandwidth" => p.dob_bandwidth = read_broadcast(k, v, n, Inf::Allowed)?,
+                    "sigma_bandwidth" => p.sigma_bandwidth = read_broadcast(k, v, m, Inf::Allowed)?,
+                    "rfob_bandwidth" => rfob_bandwidth = read_scalar(k, v, Inf::Allowed)?,
+                    "torque_limit" => p.torque_limit = read_broadcast(k, v, n, Inf::Allowed)?,
+                    "torque_rate_limit" => p.torque_rate_limit = read_broadcast(k, v, n, Inf::Allowed)?,
                     "saturated_speed_limit" => {
-                        p.anti_windup.saturated_speed_limit = read_broadcast(k, v, m)?
+                        p.anti_windup.saturated_speed_limit = read_broadcast(k, v, m, Inf::Allowed)?
                     }
-                    "governor_bandwidth" => p.anti_windup.governor_bandwidth = read_scalar(k, v)?,
-                    "soft_start_speed" => p.soft_start_speed = read_broadcast(k, v, m)?,
-                    "soft_start_bandwidth" => p.soft_start_bandwidth = read_scalar(k, v)?,
-                    "null_space_stiffness" => p.null_space.stiffness = read_scalar(k, v)?,
-                    "null_space_damping" => p.null_space.damping = read_scalar(k, v)?,
-                    "singularity_damping" => p.singularity_damping = read_scalar(k, v)?,
-                    "safe_damping" => p.safe_damping = read_scalar(k, v)?,
-                    "f_pos" => f_pos = read_broadcast(k, v, m)?,
-                    "f_neg" => f_neg = Some(read_broadcast(k, v, m)?),
+                    "governor_bandwidth" => p.anti_windup.governor_bandwidth = read_scalar(k, v, Inf::Allowed)?,
+                    "soft_start_speed" => p.soft_start_speed = read_broadcast(k, v, m, Inf::Allowed)?,
+                    "soft_start_bandwidth" => p.soft_start_bandwidth = read_scalar(k, v, Inf::Allowed)?,
+                    "null_space_stiffness" => p.null_space.stiffness = read_scalar(k, v, Inf::Allowed)?,
+                    "null_space_damping" => p.null_space.damping = read_scalar(k, v, Inf::Allowed)?,
+                    "singularity_damping" => p.singularity_damping = read_scalar(k, v, Inf::Allowed)?,
+                    "safe_damping" => p.safe_damping = read_scalar(k, v, Inf::Allowed)?,
+                    "f_pos" => f_pos = read_broadcast(k, v, m, Inf::Allowed)?,
+                    "f_neg" => f_neg = Some(read_broadcast(k, v, m, Inf::Allowed)?),
                     _ => {
                         return Err(PyTypeError::new_err(format!(
                             "Controller() got an unexpected keyword argument '{k}' (gains: {OVERRIDES})"

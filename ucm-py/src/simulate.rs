@@ -11,7 +11,7 @@ use ucm_robots::scenario::{
     ForceFeed, Scenario, ScenarioOptions, TorqueLimit, run_scenario, tuned_params,
 };
 
-use crate::args::read_scalar;
+use crate::args::{Inf, read_scalar};
 
 /// Scenarios `simulate` knows (those of `ucm simulate`).
 const SCENARIOS: &str = "exp1, exp2, exp3, planar2_wall, panda_table, ur5_wall";
@@ -64,22 +64,22 @@ fn parse(kw: Option<&Bound<'_, PyDict>>) -> PyResult<Opts> {
                 }
                 o.initial_offset = Some([d[0], d[1]]);
             }
-            "inertia_scale" => o.inertia_scale = Some(read_scalar(k, &v)?),
-            "stiffness" => o.stiffness = Some(read_scalar(k, &v)?),
-            "nominal_stiffness" => o.nominal_stiffness = Some(read_scalar(k, &v)?),
-            "damping" => o.damping = Some(read_scalar(k, &v)?),
+            "inertia_scale" => o.inertia_scale = Some(read_scalar(k, &v, Inf::Refused)?),
+            "stiffness" => o.stiffness = Some(read_scalar(k, &v, Inf::Refused)?),
+            "nominal_stiffness" => o.nominal_stiffness = Some(read_scalar(k, &v, Inf::Refused)?),
+            "damping" => o.damping = Some(read_scalar(k, &v, Inf::Refused)?),
             "delay_ticks" => {
                 o.delay_ticks = Some(
                     v.extract::<usize>()
                         .map_err(|_| PyValueError::new_err("delay_ticks must be an integer >= 0"))?,
                 )
             }
-            "jitter" => o.jitter = Some(read_scalar(k, &v)?),
-            "drop_rate" => o.drop_rate = Some(read_scalar(k, &v)?),
-            "encoder_lines" => o.encoder_lines = Some(read_scalar(k, &v)?),
-            "ft_noise" => o.ft_noise = Some(read_scalar(k, &v)?),
+            "jitter" => o.jitter = Some(read_scalar(k, &v, Inf::Refused)?),
+            "drop_rate" => o.drop_rate = Some(read_scalar(k, &v, Inf::Refused)?),
+            "encoder_lines" => o.encoder_lines = Some(read_scalar(k, &v, Inf::Refused)?),
+            "ft_noise" => o.ft_noise = Some(read_scalar(k, &v, Inf::Refused)?),
             "torque_limit" => o.torque_limit = Some(string(&v)?),
-            "duration" => o.duration = Some(read_scalar(k, &v)?),
+            "duration" => o.duration = Some(read_scalar(k, &v, Inf::Refused)?),
             "seed" => {
                 o.seed = v
                     .extract::<u64>()

@@ -84,7 +84,7 @@ class Controller:
     "sensor" (pass ``force`` to ``step``) or "rfob" (reaction force observer).
     ``overrides``: gains, a number (broadcast) or one value per axis/joint: ``c`` 1/s,
     ``k`` 1/s, ``rho`` (m/s)/N, ``d_en`` N·s/m, ``dob_bandwidth`` rad/s,
-    ``sigma_bandwidth`` rad/s, ``rfob_bandwidth`` rad/s, ``torque_limit`` N·m,
+    ``sigma_bandwidth`` rad/s, ``rfob_bandwidth`` rad/s (default 2000), ``torque_limit`` N·m,
     ``torque_rate_limit`` N·m/s, ``saturated_speed_limit`` m/s, ``governor_bandwidth`` rad/s,
     ``soft_start_speed`` m/s, ``soft_start_bandwidth`` rad/s, ``null_space_stiffness`` 1/s²,
     ``null_space_damping`` 1/s, ``singularity_damping``, ``safe_damping`` 1/s, and the

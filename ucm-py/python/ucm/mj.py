@@ -4,19 +4,22 @@ Needs ``pip install mujoco``. Units: SI. Contact mapping (why and how): docs/pyt
 "MuJoCo contact".
 
 MuJoCo's contact is a soft constraint, not a spring-damper. For a frictionless contact
-(condim 1) with impedance ``d`` (solimp), reference acceleration ``a_ref = -b v - k r``
-(solref given as ``(-k, -b)``) and inverse effective mass ``A = J_n M^{-1} J_nᵀ`` along the
-normal, the penetration ``r`` obeys ``r̈ + d (b ṙ + k r) = (1 - d) a0`` (``a0``: the
-unconstrained acceleration into the surface), so the contact force is
-``f = (1 - d) (K r + D ṙ) + d · (the force of a rigid contact)`` with
+(condim 1) with constant impedance ``d`` (solimp ``[d, d, ...]``) and solref in MuJoCo's
+direct form ``(-k, -b)``, MuJoCo's reference acceleration is ``a_ref = -(b/d) ṙ - (k/d) r``
+and its regulariser ``R = (1 - d)/d · Â``, where ``Â`` is MuJoCo's *approximation* of the
+inverse effective mass (``body_invweight0`` of the tool's body, computed at ``qpos0``), not
+the exact ``A = J_n M⁻¹ J_nᵀ``. The contact force ``f = (a_ref - a0)/(A + R)`` (``a0``: the
+acceleration without the contact, ``r`` the penetration) is then
 
-    k = (1 - d) A K / d,    b = (1 - d) A D / d.
+    f = -(k r + b ṙ)/W - d a0/W,    W = d A + (1 - d) Â,
 
-With ``d`` small the force is the spring-damper ``K r + D ṙ`` up to ``d`` (default
-``d = 0.01``: 1 %), its static stiffness is ``K`` exactly, and the contact's natural frequency
-is ``sqrt(1 - d)`` times the physical one. ``A`` is evaluated at the configuration where the
-model is built (the tool 1 cm above the table); it changes with the configuration, so ``K``
-and ``D`` hold there and approximately nearby. :func:`table_model` records the values.
+so with ``b = D W`` the damping is ``D``, and the part ``d a0 / W`` is ``d`` times (about) the
+force a rigid contact would take (the default ``d = 0.01`` keeps it at about 1 %). At rest
+``a1 = a0 + A f = 0`` gives ``k r = F (W - d A)``, so ``k = K (W - d A) = K (1 - d) Â`` makes
+the static stiffness ``K`` exactly. ``A`` is evaluated at the
+configuration where the model is built (the tool 1 cm from the table); it changes with the
+configuration (``W`` by ``d`` times that change only). :func:`table_model` records the values,
+``tests/test_mujoco.py`` presses known forces and checks the depth and the damping.
 """
 
 from __future__ import annotations
@@ -64,21 +67,24 @@ def urdf_for_mujoco(text: str, base_dir: str) -> tuple[str, list[str]]:
     return ET.tostring(root, encoding="unicode"), dropped
 
 
-def contact_solref(stiffness: float, damping: float, inv_mass: float,
+def contact_solref(stiffness: float, damping: float, inv_mass: float, inv_mass_approx: float,
                    impedance: float = DEFAULT_IMPEDANCE) -> tuple[list[float], list[float]]:
     """solref and solimp for a contact of ``stiffness`` N/m and ``damping`` N·s/m at a point
-    whose inverse effective mass along the normal is ``inv_mass`` 1/kg (see the module doc).
+    whose inverse effective mass along the normal is ``inv_mass`` 1/kg and MuJoCo's
+    approximation of it ``inv_mass_approx`` 1/kg (see the module doc).
 
     Returns ``([-k, -b], [d, d, width, 0.5, 2])`` (MuJoCo's direct stiffness/damping form,
     constant impedance ``d``).
     """
-    if not (stiffness > 0 and damping >= 0 and inv_mass > 0 and 0 < impedance < 1):
+    if not (stiffness > 0 and damping >= 0 and inv_mass > 0 and inv_mass_approx > 0
+            and 0 < impedance < 1):
         raise ValueError(
             f"need stiffness > 0, damping >= 0, inv_mass > 0, 0 < impedance < 1; got "
             f"{stiffness}, {damping}, {inv_mass}, {impedance}")
     d = impedance
-    k = (1 - d) * inv_mass * stiffness / d
-    b = (1 - d) * inv_mass * damping / d
+    w = d * inv_mass + (1 - d) * inv_mass_approx
+    k = (1 - d) * inv_mass_approx * stiffness
+    b = w * damping
     return [-k, -b], [d, d, 0.001, 0.5, 2.0]
 
 
@@ -109,6 +115,8 @@ class TableModel:
     damping: float
     #: Inverse effective mass along the normal at the build configuration, 1/kg.
     inv_mass: float
+    #: MuJoCo's approximation of it (body_invweight0), 1/kg.
+    inv_mass_approx: float
     solref: list[float]
     solimp: list[float]
     #: What was removed from the URDF or locked (joints not on the chain).
@@ -180,7 +188,7 @@ def table_model(urdf_path: str, robot, q0: Sequence[float], *, stiffness: float 
     with open(urdf_path, encoding="utf-8") as fh:
         text, dropped = urdf_for_mujoco(fh.read(), os.path.dirname(os.path.abspath(urdf_path)))
     spec = mujoco.MjSpec.from_string(text)
-    spec.compiler.fusestatic = False
+    spec.compiler.fusestatic = True  # massless frames (tool0) join their moving parent
     spec.compiler.discardvisual = True
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
     spec.option.timestep = timestep
@@ -203,7 +211,7 @@ def table_model(urdf_path: str, robot, q0: Sequence[float], *, stiffness: float 
     plane = spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2, 2, 0.01],
                                     pos=[0, 0, -10.0], contype=0, conaffinity=1, condim=1,
                                     name="ucm_table")
-    del sphere, site
+    del site
     model = spec.compile()
     data = mujoco.MjData(model)
     qpos = np.array([model.jnt_qposadr[model.joint(n).id] for n in robot.joint_names])
@@ -224,19 +232,25 @@ def table_model(urdf_path: str, robot, q0: Sequence[float], *, stiffness: float 
     minv_jn = np.zeros(model.nv)
     mujoco.mj_solveM(model, data, minv_jn.reshape(1, -1), jn.reshape(1, -1))
     inv_mass = float(jn @ minv_jn)
-    solref, solimp = contact_solref(stiffness, damping, inv_mass, impedance)
-    model.geom_pos[table_geom] = point
+    inv_mass_approx = float(model.body_invweight0[model.site_bodyid[tool_site], 0])
+    solref, solimp = contact_solref(stiffness, damping, inv_mass, inv_mass_approx, impedance)
+    # World geoms' frames are fixed at compile time: place the table in the spec, recompile.
     quat = np.zeros(4)
     mujoco.mju_quatZ2Vec(quat, nrm)
-    model.geom_quat[table_geom] = quat
-    for g in (tool_geom, table_geom):
-        model.geom_solref[g] = solref
-        model.geom_solimp[g] = solimp
+    plane.pos = point
+    plane.quat = quat
+    for g in (sphere, plane):
+        g.solref = solref
+        g.solimp = solimp
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    data.qpos[qpos] = q0
     mujoco.mj_forward(model, data)
     return TableModel(model=model, data=data, qpos=qpos, dof=dof, tool_geom=tool_geom,
                       tool_site=tool_site, table_geom=table_geom, point=point, normal=nrm,
                       radius=radius,
-                      stiffness=stiffness, damping=damping, inv_mass=inv_mass, solref=solref,
+                      stiffness=stiffness, damping=damping, inv_mass=inv_mass,
+                      inv_mass_approx=inv_mass_approx, solref=solref,
                       solimp=solimp, dropped=dropped)
 
 

@@ -1,0 +1,101 @@
+"""The MuJoCo model: the contact mapping presses a known force to the spring's depth, and the
+table task runs in MuJoCo with the Controller in the loop."""
+
+import os
+import subprocess
+import sys
+import json
+
+import numpy as np
+import pytest
+
+import mujoco  # required: .ci/run installs it; a missing mujoco fails, never skips
+
+import ucm
+from ucm import mj
+from conftest import MODELS, REPO
+
+
+@pytest.mark.parametrize("stiffness,damping", [(10_000.0, 100.0), (5000.0, 17.0), (50_000.0, 300.0)])
+def test_contact_mapping_static_stiffness(point_mass_urdf, stiffness, damping):
+    robot = ucm.Robot.from_urdf(point_mass_urdf)
+    tm = mj.table_model(point_mass_urdf, robot, [0.0, 0.0, 0.0], stiffness=stiffness,
+                        damping=damping, gap=0.0)
+    # the effective mass along z is the link on joint z: 0.5 kg
+    assert tm.inv_mass == pytest.approx(1 / 0.5, rel=1e-9)
+    assert 0 < tm.inv_mass_approx
+    m, d = tm.model, tm.data
+    push = 20.0  # N, downwards, on top of the weight of the link on joint z
+    weight = 0.5 * 9.81
+    for _ in range(40_000):  # 4 s: the contact's damping settles it
+        d.qfrc_applied[tm.dof[2]] = -push
+        mujoco.mj_step(m, d)
+    f = tm.contact_force()
+    assert f[2] == pytest.approx(-(push + weight), rel=1e-3)
+    assert abs(f[0]) < 1e-9 and abs(f[1]) < 1e-9
+    # static stiffness: depth = F / K
+    assert tm.penetration() == pytest.approx((push + weight) / stiffness, rel=1e-3)
+
+
+def test_contact_mapping_damping(point_mass_urdf):
+    """Pressed at constant speed into the surface, the force grows as K r + D v."""
+    robot = ucm.Robot.from_urdf(point_mass_urdf)
+    K, D = 10_000.0, 400.0
+    tm = mj.table_model(point_mass_urdf, robot, [0.0, 0.0, 0.0], stiffness=K, damping=D, gap=0.0)
+    m, d = tm.model, tm.data
+    v = -0.01  # m/s into the table
+    samples = []
+    for k in range(3000):
+        d.qvel[tm.dof[2]] = v  # prescribe the velocity: a kinematic press
+        mujoco.mj_step(m, d)
+        if k > 500 and k % 100 == 0:
+            r = tm.penetration()
+            samples.append((r, -tm.contact_force()[2]))
+    r, f = np.array(samples).T
+    expected = K * r + D * (-v)
+    np.testing.assert_allclose(f, expected, rtol=0.03)
+
+
+def test_mesh_elements_with_missing_files_are_dropped_and_listed(tmp_path):
+    from conftest import POINT_MASS_URDF
+    text = POINT_MASS_URDF.replace(
+        '<link name="lz">',
+        '<link name="lz"><visual><geometry><mesh filename="package://x/meshes/hand.dae"/>'
+        '</geometry></visual><collision><geometry><mesh filename="missing.stl"/></geometry>'
+        '</collision>')
+    out, dropped = mj.urdf_for_mujoco(text, str(tmp_path))
+    assert "mesh" not in out
+    assert len(dropped) == 2 and "hand.dae" in dropped[0] and "missing.stl" in dropped[1]
+
+
+def test_panda_table_task_runs_in_mujoco():
+    sys.path.insert(0, os.path.join(REPO, "ucm-py", "examples"))
+    import mujoco_table
+    for source in ("sensor", "rfob"):
+        a = mujoco_table.parse([
+            "--urdf", os.path.join(MODELS, "panda.urdf"), "--base", "panda_link0",
+            "--tip", "panda_link8", "--tool-offset", "0,0,0.1",
+            "--q0", "0,-0.6,0,-2.4,0,1.8,0.785", "--force", "5", "--force-source", source])
+        rec = mujoco_table.run(a)
+        m = rec["metrics"]
+        assert m["diverged"] is False
+        # pressing: the force axis (z) spent the contact phase in force mode
+        mode = rec["columns"]["mode"]
+        t = rec["time"]
+        assert np.all(mode[(t > 1.2) & (t < 3.9)] == -1.0)
+        assert np.all(rec["columns"]["contact"][(t > 1.2) & (t < 3.9)] == 1.0)
+        # the bounds of the issue, in MuJoCo
+        assert m["force_rms_error_rel"] <= 0.05, (source, m)
+        assert m["peak_force_ratio"] <= 2.5, (source, m)
+        # free motion after lift-off, away from the table
+        assert np.all(rec["columns"]["contact"][t > 4.6] == 0.0)
+
+
+def test_example_prints_the_cli_json():
+    out = subprocess.run(
+        [sys.executable, os.path.join(REPO, "ucm-py", "examples", "mujoco_table.py"),
+         "--scenario", "ur5_wall", "--duration", "1.5", "--json"],
+        check=True, capture_output=True, text=True)
+    obj = json.loads(out.stdout)
+    assert set(obj) == {"scenario", "controller", "force_source", "metrics"}
+    assert obj["metrics"]["diverged"] is False
