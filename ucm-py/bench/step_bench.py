@@ -13,6 +13,7 @@ import argparse
 import json
 import os
 import statistics
+import time
 import timeit
 
 import numpy as np
@@ -39,10 +40,15 @@ def bench(force_source: str, number: int = 20_000, repeat: int = 15) -> dict:
     else:
         call = lambda: ctrl.step(q, qd, x_ref, xd, xdd, f_pos, f_neg)  # noqa: E731
     call()
-    times = timeit.repeat(call, number=number, repeat=repeat)
-    per = [t / number * 1e6 for t in times]
-    return {"force_source": force_source, "median_us": statistics.median(per),
-            "min_us": min(per), "max_us": max(per), "number": number, "repeat": repeat}
+    wall = [t / number * 1e6 for t in timeit.repeat(call, number=number, repeat=repeat)]
+    # CPU time of this process: on a loaded machine, wall time also counts the time the
+    # scheduler gave to other processes.
+    cpu = [t / number * 1e6 for t in timeit.repeat(call, timer=time.process_time,
+                                                     number=number, repeat=repeat)]
+    return {"force_source": force_source, "median_us": statistics.median(wall),
+            "min_us": min(wall), "max_us": max(wall), "cpu_median_us": statistics.median(cpu),
+            "cpu_min_us": min(cpu), "number": number, "repeat": repeat,
+            "load_average_1min": os.getloadavg()[0], "cpus": os.cpu_count()}
 
 
 def main() -> None:
@@ -54,8 +60,10 @@ def main() -> None:
         print(json.dumps(rows))
         return
     for r in rows:
-        print(f"Panda Controller.step ({r['force_source']:6s}): median {r['median_us']:.2f} µs "
-              f"(min {r['min_us']:.2f}, max {r['max_us']:.2f}; {r['repeat']} × {r['number']})")
+        print(f"Panda Controller.step ({r['force_source']:6s}): wall median {r['median_us']:.2f} µs "
+              f"(min {r['min_us']:.2f}, max {r['max_us']:.2f}), CPU median {r['cpu_median_us']:.2f} µs "
+              f"(min {r['cpu_min_us']:.2f}); {r['repeat']} × {r['number']} calls, load average "
+              f"{r['load_average_1min']:.1f} on {r['cpus']} CPUs")
 
 
 if __name__ == "__main__":

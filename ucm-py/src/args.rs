@@ -11,10 +11,18 @@ use pyo3::prelude::*;
 /// converted with `Vec<f64>` extraction (lists, tuples, other numpy dtypes).
 pub fn read_into(name: &str, obj: &Bound<'_, PyAny>, buf: &mut [f64]) -> PyResult<()> {
     if let Ok(arr) = obj.cast::<PyArray1<f64>>() {
-        let ro = arr.readonly();
-        if let Ok(s) = ro.as_slice() {
-            return copy_checked(name, s.iter().copied(), s.len(), buf);
+        if arr.is_contiguous() {
+            // SAFETY: the slice is read and copied right here, while this thread holds the
+            // GIL (abi3 builds run only on GIL-enabled CPython), so no Python code can write
+            // to or free the array meanwhile, and no Rust code holds a mutable view of it.
+            // This skips numpy's borrow tracker, which costs more than the copy.
+            #[allow(unsafe_code)]
+            let s = unsafe { arr.as_slice() };
+            if let Ok(s) = s {
+                return copy_checked(name, s.iter().copied(), s.len(), buf);
+            }
         }
+        let ro = arr.readonly();
         let view = ro.as_array();
         return copy_checked(name, view.iter().copied(), view.len(), buf);
     }

@@ -62,7 +62,11 @@ enum Inner {
 }
 
 impl Inner {
-    fn step(&mut self, input: &TickInput<'_>, out: &mut TickOutput) -> Result<(), ucm_core::TickError> {
+    fn step(
+        &mut self,
+        input: &TickInput<'_>,
+        out: &mut TickOutput,
+    ) -> Result<(), ucm_core::TickError> {
         match self {
             Self::Position(u) => u.step(input, out),
             Self::Pose(u) => u.step(input, out),
@@ -191,7 +195,13 @@ impl Controller {
         let mut rfob_bandwidth = DEFAULT_RFOB_BANDWIDTH;
         let lin = m.min(3);
         let mut f_pos: Vec<f64> = (0..m)
-            .map(|i| if i < lin { DEFAULT_FORCE } else { DEFAULT_TORQUE })
+            .map(|i| {
+                if i < lin {
+                    DEFAULT_FORCE
+                } else {
+                    DEFAULT_TORQUE
+                }
+            })
             .collect();
         let mut f_neg: Option<Vec<f64>> = None;
         if let Some(q0) = q0 {
@@ -213,16 +223,28 @@ impl Controller {
                     "sigma_bandwidth" => p.sigma_bandwidth = read_broadcast(k, v, m, Inf::Allowed)?,
                     "rfob_bandwidth" => rfob_bandwidth = read_scalar(k, v, Inf::Allowed)?,
                     "torque_limit" => p.torque_limit = read_broadcast(k, v, n, Inf::Allowed)?,
-                    "torque_rate_limit" => p.torque_rate_limit = read_broadcast(k, v, n, Inf::Allowed)?,
+                    "torque_rate_limit" => {
+                        p.torque_rate_limit = read_broadcast(k, v, n, Inf::Allowed)?
+                    }
                     "saturated_speed_limit" => {
                         p.anti_windup.saturated_speed_limit = read_broadcast(k, v, m, Inf::Allowed)?
                     }
-                    "governor_bandwidth" => p.anti_windup.governor_bandwidth = read_scalar(k, v, Inf::Allowed)?,
-                    "soft_start_speed" => p.soft_start_speed = read_broadcast(k, v, m, Inf::Allowed)?,
-                    "soft_start_bandwidth" => p.soft_start_bandwidth = read_scalar(k, v, Inf::Allowed)?,
-                    "null_space_stiffness" => p.null_space.stiffness = read_scalar(k, v, Inf::Allowed)?,
+                    "governor_bandwidth" => {
+                        p.anti_windup.governor_bandwidth = read_scalar(k, v, Inf::Allowed)?
+                    }
+                    "soft_start_speed" => {
+                        p.soft_start_speed = read_broadcast(k, v, m, Inf::Allowed)?
+                    }
+                    "soft_start_bandwidth" => {
+                        p.soft_start_bandwidth = read_scalar(k, v, Inf::Allowed)?
+                    }
+                    "null_space_stiffness" => {
+                        p.null_space.stiffness = read_scalar(k, v, Inf::Allowed)?
+                    }
                     "null_space_damping" => p.null_space.damping = read_scalar(k, v, Inf::Allowed)?,
-                    "singularity_damping" => p.singularity_damping = read_scalar(k, v, Inf::Allowed)?,
+                    "singularity_damping" => {
+                        p.singularity_damping = read_scalar(k, v, Inf::Allowed)?
+                    }
                     "safe_damping" => p.safe_damping = read_scalar(k, v, Inf::Allowed)?,
                     "f_pos" => f_pos = read_broadcast(k, v, m, Inf::Allowed)?,
                     "f_neg" => f_neg = Some(read_broadcast(k, v, m, Inf::Allowed)?),
@@ -244,7 +266,8 @@ impl Controller {
         };
         let (inertia, torque) = models(&robot)?;
         let chain = robot.chain.clone();
-        let perr = |e: ucm_core::ParamError| PyValueError::new_err(format!("controller parameters: {e}"));
+        let perr =
+            |e: ucm_core::ParamError| PyValueError::new_err(format!("controller parameters: {e}"));
         let inner = match task {
             "position" => Inner::Position(
                 Umc::with_model(Position3::new(chain), inertia, torque, p).map_err(perr)?,
@@ -342,7 +365,11 @@ impl Controller {
             },
             dt: self.dt,
         };
-        self.fault = self.inner.step(&input, &mut self.out).err().map(|e| e.to_string());
+        self.fault = self
+            .inner
+            .step(&input, &mut self.out)
+            .err()
+            .map(|e| e.to_string());
         Ok(PyArray1::from_slice(py, &self.out.torque))
     }
 

@@ -3,8 +3,8 @@
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use ucm_core::nalgebra::DMatrix;
 use ucm_core::Kinematics;
+use ucm_core::nalgebra::DMatrix;
 use ucm_kinematics::{ChainDynamics, Frame, JointLimits, Pose6, SerialChain, UrdfModel};
 
 use crate::UrdfError;
@@ -122,8 +122,8 @@ impl Robot {
         tool_offset: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let source = path.display().to_string();
-        let model =
-            UrdfModel::from_file(&path).map_err(|e| UrdfError::new_err(format!("{source}: {e}")))?;
+        let model = UrdfModel::from_file(&path)
+            .map_err(|e| UrdfError::new_err(format!("{source}: {e}")))?;
         Self::build(model, source, base, tip, tool_offset)
     }
 
@@ -157,7 +157,11 @@ impl Robot {
     /// What the loader accepted but changed or ignored, one sentence each.
     #[getter]
     fn warnings(&self) -> Vec<String> {
-        self.model.warnings().iter().map(|w| w.to_string()).collect()
+        self.model
+            .warnings()
+            .iter()
+            .map(|w| w.to_string())
+            .collect()
     }
 
     /// Base link name.
@@ -184,7 +188,10 @@ impl Robot {
         let l = self.limits();
         let d = PyDict::new(py);
         for (key, f) in [
-            ("lower", (|l: &JointLimits| l.lower) as fn(&JointLimits) -> f64),
+            (
+                "lower",
+                (|l: &JointLimits| l.lower) as fn(&JointLimits) -> f64,
+            ),
             ("upper", |l| l.upper),
             ("effort", |l| l.effort),
             ("velocity", |l| l.velocity),
@@ -224,7 +231,13 @@ impl Robot {
             "position",
             PyArray1::from_slice(py, pose.translation.vector.as_slice()),
         )?;
-        d.set_item("rotation", matrix(py, &DMatrix::from_iterator(3, 3, r.matrix().iter().copied())))?;
+        d.set_item(
+            "rotation",
+            matrix(
+                py,
+                &DMatrix::from_iterator(3, 3, r.matrix().iter().copied()),
+            ),
+        )?;
         d.set_item("jacobian", matrix(py, &self.jac))?;
         if dynamics {
             let dyn_ = self.dynamics.as_mut().map_err(|e| {
@@ -243,10 +256,17 @@ impl Robot {
     }
 
     /// Tip position (m, (3,)) at `q`; cheaper than `kinematics` when only that is needed.
-    fn position<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn position<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let mut qv = vec![0.0; self.chain.dof()];
         read_into("q", q, &mut qv)?;
-        Ok(PyArray1::from_slice(py, self.chain.pose(&qv).translation.vector.as_slice()))
+        Ok(PyArray1::from_slice(
+            py,
+            self.chain.pose(&qv).translation.vector.as_slice(),
+        ))
     }
 
     /// Task coordinates at `q` for `task` "position" (3: x, y, z in m) or "pose" (7: x, y,
@@ -313,4 +333,3 @@ impl Robot {
         )
     }
 }
-

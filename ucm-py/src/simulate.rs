@@ -69,10 +69,10 @@ fn parse(kw: Option<&Bound<'_, PyDict>>) -> PyResult<Opts> {
             "nominal_stiffness" => o.nominal_stiffness = Some(read_scalar(k, &v, Inf::Refused)?),
             "damping" => o.damping = Some(read_scalar(k, &v, Inf::Refused)?),
             "delay_ticks" => {
-                o.delay_ticks = Some(
-                    v.extract::<usize>()
-                        .map_err(|_| PyValueError::new_err("delay_ticks must be an integer >= 0"))?,
-                )
+                o.delay_ticks =
+                    Some(v.extract::<usize>().map_err(|_| {
+                        PyValueError::new_err("delay_ticks must be an integer >= 0")
+                    })?)
             }
             "jitter" => o.jitter = Some(read_scalar(k, &v, Inf::Refused)?),
             "drop_rate" => o.drop_rate = Some(read_scalar(k, &v, Inf::Refused)?),
@@ -211,6 +211,8 @@ fn arm_options(a: &Opts, name: &str) -> Result<ArmOptions, String> {
     Ok(o)
 }
 
+/// One run, moved to the thread that runs it without the GIL (built once per call).
+#[allow(clippy::large_enum_variant)]
 enum Job {
     Pantograph(Scenario, ScenarioOptions),
     Arm(ArmScenario, ArmOptions),
@@ -264,7 +266,9 @@ pub fn simulate<'py>(
             }
         },
     };
-    let rec = py.detach(move || run(job)).map_err(PyRuntimeError::new_err)?;
+    let rec = py
+        .detach(move || run(job))
+        .map_err(PyRuntimeError::new_err)?;
     let metrics = PyDict::new(py);
     for (k, v) in &rec.metrics {
         if v.is_finite() {
