@@ -13,8 +13,8 @@ stiffness 10 000 N/m and damping 100 N·s/m mapped to solref/solimp (docs/python
 RFOB only MuJoCo's joint states are used.
 
 ``--scenario panda_table`` or ``ur5_wall`` instead runs the reference, obstacle and contact
-of that ``ucm simulate`` scenario (its URDF, chain, tool and q0 unless given), for the
-cross-check of docs/results.md.
+of that ``ucm simulate`` scenario (its URDF, chain, tool, q0 and torque limits unless given),
+for the cross-check of docs/results.md.
 
 Prints the metrics (``--json``: the object of ``ucm simulate --json``); ``--out DIR`` writes
 ``DIR/<name>_<source>.{csv,json,png}`` (plots need matplotlib).
@@ -41,11 +41,12 @@ SCENARIOS = {
     "panda_table": dict(urdf=os.path.join(MODELS, "panda.urdf"), base="panda_link0",
                         tip="panda_link8", tool=[0.0, 0.0, 0.1],
                         q0=[0.0, -0.6, 0.0, -2.4, 0.0, 1.8, 0.785], normal=[0, 0, 1],
-                        gap=0.03, reference=tasks.panda_table, duration=7.0, axis=2),
+                        gap=0.03, reference=tasks.panda_table, duration=7.0, axis=2,
+                        torque_limit=[87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]),
     "ur5_wall": dict(urdf=os.path.join(MODELS, "ur5.urdf"), base="base_link", tip="tool0",
                      tool=[0.0, 0.0, 0.05], q0=[0.0, -1.9, 1.9, -1.571, -1.571, 0.0],
                      normal=[-1, 0, 0], gap=0.03, reference=tasks.ur5_wall, duration=6.0,
-                     axis=0),
+                     axis=0, torque_limit=[150.0, 150.0, 150.0, 28.0, 28.0, 28.0]),
 }
 
 
@@ -111,9 +112,12 @@ def run(a: argparse.Namespace) -> dict:
                         gap=s["gap"], normal=s["normal"])
     for w in tm.dropped:
         print(f"mujoco_table: dropped: {w}", file=sys.stderr)
-    ctrl = ucm.Controller(robot, task="pose", dt=1e-3, q0=s["q0"], force_source=a.force_source)
+    extra = {"torque_limit": s["torque_limit"]} if "torque_limit" in s else {}
+    ctrl = ucm.Controller(robot, task="pose", dt=1e-3, q0=s["q0"], force_source=a.force_source,
+                          **extra)
+    stem = os.path.splitext(os.path.basename(s["urdf"]))[0]
     rec = mj.run_task(tm, robot, ctrl, s["reference"], s["duration"], s["q0"],
-                      force_axis=s["axis"], name=f"mujoco_{a.scenario}")
+                      force_axis=s["axis"], name=f"mujoco_{a.scenario}_{stem}")
     rec["contact_model"] = {"stiffness": tm.stiffness, "damping": tm.damping,
                             "inv_mass": tm.inv_mass, "solref": tm.solref, "solimp": tm.solimp}
     return rec

@@ -34,6 +34,12 @@ struct Opts {
     duration: Option<f64>,
     seed: u64,
     table1: bool,
+    urdf: Option<String>,
+    base: Option<String>,
+    tip: Option<String>,
+    q0: Option<Vec<f64>>,
+    tool_z: Option<f64>,
+    record: bool,
 }
 
 fn parse(kw: Option<&Bound<'_, PyDict>>) -> PyResult<Opts> {
@@ -90,6 +96,23 @@ fn parse(kw: Option<&Bound<'_, PyDict>>) -> PyResult<Opts> {
                     .extract::<bool>()
                     .map_err(|_| PyTypeError::new_err("table1 must be a bool"))?
             }
+            "record" => {
+                o.record = v
+                    .extract::<bool>()
+                    .map_err(|_| PyTypeError::new_err("record must be a bool"))?
+            }
+            "urdf" => {
+                o.urdf = Some(
+                    v.extract::<std::path::PathBuf>()
+                        .map_err(|_| PyTypeError::new_err("urdf must be a path"))?
+                        .display()
+                        .to_string(),
+                )
+            }
+            "base" => o.base = Some(string(&v)?),
+            "tip" => o.tip = Some(string(&v)?),
+            "q0" => o.q0 = Some(crate::args::read_vec(k, &v)?),
+            "tool_z" => o.tool_z = Some(read_scalar(k, &v, Inf::Refused)?),
             _ => {
                 return Err(PyTypeError::new_err(format!(
                     "simulate() got an unexpected keyword argument '{k}'"
@@ -102,6 +125,19 @@ fn parse(kw: Option<&Bound<'_, PyDict>>) -> PyResult<Opts> {
 
 /// The CLI's mapping of options for the pantograph scenarios (`ucm-cli/src/simulate.rs`).
 fn pantograph_options(a: &Opts) -> Result<ScenarioOptions, String> {
+    for (opt, given) in [
+        ("urdf", a.urdf.is_some()),
+        ("base", a.base.is_some()),
+        ("tip", a.tip.is_some()),
+        ("q0", a.q0.is_some()),
+        ("tool_z", a.tool_z.is_some()),
+    ] {
+        if given {
+            return Err(format!(
+                "{opt} is not supported for the pantograph scenarios (arm scenarios only)"
+            ));
+        }
+    }
     let mut o = ScenarioOptions {
         seed: a.seed,
         ..ScenarioOptions::default()
@@ -225,6 +261,50 @@ fn run(job: Job) -> Result<RunRecord, String> {
     }
 }
 
+/// A `'static` copy of `text`, made once per distinct text (the arm scenarios hold their
+/// URDF and link names as `&'static str`); the copies live as long as the process.
+fn interned(text: String) -> &'static str {
+    use std::collections::HashSet;
+    use std::sync::{Mutex, OnceLock};
+    static TEXTS: OnceLock<Mutex<HashSet<&'static str>>> = OnceLock::new();
+    let mut set = TEXTS
+        .get_or_init(|| Mutex::new(HashSet::new()))
+        .lock()
+        .unwrap_or_else(|e| e.into_inner());
+    if let Some(s) = set.get(text.as_str()) {
+        return s;
+    }
+    let s: &'static str = Box::leak(text.into_boxed_str());
+    set.insert(s);
+    s
+}
+
+/// The arm scenario with the robot replaced as the options say: the same task, obstacle,
+/// references and gains on another URDF chain (the cross-check of docs/results.md).
+fn arm_scenario(mut s: ArmScenario, a: &Opts) -> Result<ArmScenario, String> {
+    if let Some(path) = &a.urdf {
+        let text =
+            std::fs::read_to_string(path).map_err(|e| format!("cannot read '{path}': {e}"))?;
+        s.urdf = interned(text);
+        if a.base.is_none() || a.tip.is_none() || a.q0.is_none() {
+            return Err("urdf needs base, tip and q0 too".into());
+        }
+    }
+    if let Some(b) = &a.base {
+        s.base = interned(b.clone());
+    }
+    if let Some(t) = &a.tip {
+        s.tip = interned(t.clone());
+    }
+    if let Some(q0) = &a.q0 {
+        s.q0 = q0.clone();
+    }
+    if let Some(z) = a.tool_z {
+        s.tool_z = z;
+    }
+    Ok(s)
+}
+
 /// Runs a scenario of `ucm simulate` and returns what `ucm simulate SCENARIO --json` prints,
 /// as a dict: `scenario`, `controller`, `force_source`, and `metrics` (the metrics of
 /// docs/metrics.md, None where undefined, and flags such as `diverged` as bools).
@@ -235,7 +315,10 @@ fn run(job: Job) -> Result<RunRecord, String> {
 /// `inertia_scale`, `stiffness` N/m, `nominal_stiffness` N/m, `damping` N·s/m, `delay_ticks`,
 /// `jitter` (fraction of the period), `drop_rate`, `encoder_lines`, `ft_noise` N,
 /// `torque_limit` ("peak", "continuous"), `duration` s, `seed` (default 1), `table1` (bool).
-/// The arm scenarios take only `seed` and `ft_noise`, as the CLI. An unknown keyword raises
+/// The arm scenarios take only `seed` and `ft_noise`, as the CLI, and (extras of the
+/// bindings) another robot for the same task: `urdf` (path), `base`, `tip`, `q0` (rad),
+/// `tool_z` (m along the tip's z). `record=True` adds `record`: `time` and every column of
+/// the run (the CSV of `--out`), numpy arrays. An unknown keyword raises
 /// `TypeError`, an invalid value `ValueError`. The simulation runs without the GIL.
 #[pyfunction]
 #[pyo3(signature = (scenario, **options))]
@@ -257,7 +340,7 @@ pub fn simulate<'py>(
         name => match ArmScenario::by_name(name) {
             Some(s) => {
                 let o = arm_options(&a, name).map_err(PyValueError::new_err)?;
-                Job::Arm(s, o)
+                Job::Arm(arm_scenario(s, &a).map_err(PyValueError::new_err)?, o)
             }
             None => {
                 return Err(PyValueError::new_err(format!(
@@ -285,5 +368,13 @@ pub fn simulate<'py>(
     d.set_item("controller", &rec.controller)?;
     d.set_item("force_source", &rec.force_source)?;
     d.set_item("metrics", metrics)?;
+    if a.record {
+        let r = PyDict::new(py);
+        r.set_item("time", numpy::PyArray1::from_slice(py, &rec.time))?;
+        for (k, v) in &rec.columns {
+            r.set_item(k, numpy::PyArray1::from_slice(py, v))?;
+        }
+        d.set_item("record", r)?;
+    }
     Ok(d)
 }

@@ -152,4 +152,6 @@ def simulate(scenario: str, **options: Any) -> dict[str, Any]:
     ``force_source``, ``metrics`` (None where undefined). Options: the CLI's, ``_`` for ``-``
     (force_source, initial_offset, inertia_scale, stiffness, nominal_stiffness, damping,
     delay_ticks, jitter, drop_rate, encoder_lines, ft_noise, torque_limit, duration, seed,
-    table1)."""
+    table1; the arm scenarios take seed and ft_noise only). Extras: another robot on an arm
+    task (``urdf`` path, ``base``, ``tip``, ``q0`` rad, ``tool_z`` m) and ``record=True``
+    (adds ``record``: ``time`` and every column of the run, numpy arrays)."""
