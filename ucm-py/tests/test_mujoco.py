@@ -99,3 +99,22 @@ def test_example_prints_the_cli_json():
     obj = json.loads(out.stdout)
     assert set(obj) == {"scenario", "controller", "force_source", "metrics"}
     assert obj["metrics"]["diverged"] is False
+
+
+@pytest.mark.parametrize("file,base,tip,q,tool", [
+    ("panda.urdf", "panda_link0", "panda_link8", [0.1, -0.6, 0.2, -2.4, 0.3, 1.8, 0.785], [0, 0, 0.1]),
+    ("ur5.urdf", "base_link", "tool0", [0.1, -1.9, 1.9, -1.571, -1.571, 0.2], [0, 0, 0.05]),
+])
+def test_mujoco_dynamics_equal_ucms(file, base, tip, q, tool):
+    """MuJoCo's own URDF import gives ucm's mass matrix, bias torques and tool point."""
+    path = os.path.join(MODELS, file)
+    robot = ucm.Robot.from_urdf(path, base, tip, tool_offset=tool)
+    tm = mj.table_model(path, robot, q)
+    qd = np.linspace(-0.5, 0.5, robot.dof)
+    tm.set_state(q, qd)
+    full = np.zeros((tm.model.nv, tm.model.nv))
+    mujoco.mj_fullM(tm.model, tm.data, full)
+    k = robot.kinematics(q, qd)
+    np.testing.assert_allclose(full[np.ix_(tm.dof, tm.dof)], k["mass_matrix"], atol=1e-12)
+    np.testing.assert_allclose(tm.data.qfrc_bias[tm.dof], k["bias"], atol=1e-12)
+    np.testing.assert_allclose(tm.tool_position(), k["position"], atol=1e-12)
