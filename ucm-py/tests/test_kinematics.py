@@ -44,8 +44,10 @@ def test_bias_is_gravity_at_rest_and_differs_in_motion():
 def test_defaults_base_root_tip_only_leaf():
     robot = ucm.Robot.from_urdf(os.path.join(MODELS, "ur5.urdf"))
     assert robot.dof == 6
-    assert robot.base == "base_link" or robot.base  # the URDF root
-    assert isinstance(robot.warnings, list)
+    assert robot.base == "base_link"  # the URDF root
+    assert robot.tip == "tool0"  # the only leaf
+    assert robot.warnings == []
+    assert robot.joint_names[0] == "shoulder_pan_joint"
 
 
 def test_tool_offset_moves_the_point():
