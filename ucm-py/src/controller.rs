@@ -4,7 +4,7 @@ use numpy::PyArray1;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use ucm_core::{AxisMode, ForceSource, TickInput, TickOutput, Umc, UmcParams};
+use ucm_core::{AxisMode, ForceSource, TickInput, TickOutput, Umc, UmcParams, UmcState};
 use ucm_kinematics::{ChainDynamics, ModelInertia, ModelTorque, Pose6, Position3};
 
 use crate::args::{Inf, read_broadcast, read_into, read_scalar};
@@ -55,10 +55,15 @@ pub fn derived_params(robot: &Robot, task: usize, dt: f64) -> UmcParams {
 
 type Model = (ModelInertia, ModelTorque);
 
-/// The two task kinds, as concrete types (no trait objects in the tick).
+type PositionUmc = Umc<Position3, ModelInertia, ModelTorque>;
+type PoseUmc = Umc<Pose6, ModelInertia, ModelTorque>;
+
+/// The two task kinds, as concrete types (no trait objects in the tick): the immutable
+/// controller and the state it advances.
+#[allow(clippy::large_enum_variant)]
 enum Inner {
-    Position(Umc<Position3, ModelInertia, ModelTorque>),
-    Pose(Umc<Pose6, ModelInertia, ModelTorque>),
+    Position(PositionUmc, UmcState<Position3, ModelInertia, ModelTorque>),
+    Pose(PoseUmc, UmcState<Pose6, ModelInertia, ModelTorque>),
 }
 
 impl Inner {
@@ -68,26 +73,26 @@ impl Inner {
         out: &mut TickOutput,
     ) -> Result<(), ucm_core::TickError> {
         match self {
-            Self::Position(u) => u.step(input, out),
-            Self::Pose(u) => u.step(input, out),
+            Self::Position(u, st) => u.step(st, input, out),
+            Self::Pose(u, st) => u.step(st, input, out),
         }
     }
     fn reset(&mut self) {
         match self {
-            Self::Position(u) => u.reset(),
-            Self::Pose(u) => u.reset(),
+            Self::Position(_, st) => st.reset(),
+            Self::Pose(_, st) => st.reset(),
         }
     }
     fn params(&self) -> &UmcParams {
         match self {
-            Self::Position(u) => u.params(),
-            Self::Pose(u) => u.params(),
+            Self::Position(u, _) => u.params(),
+            Self::Pose(u, _) => u.params(),
         }
     }
     fn new_output(&self) -> TickOutput {
         match self {
-            Self::Position(u) => u.new_output(),
-            Self::Pose(u) => u.new_output(),
+            Self::Position(u, _) => u.new_output(),
+            Self::Pose(u, _) => u.new_output(),
         }
     }
 }
@@ -269,10 +274,16 @@ impl Controller {
         let perr =
             |e: ucm_core::ParamError| PyValueError::new_err(format!("controller parameters: {e}"));
         let inner = match task {
-            "position" => Inner::Position(
-                Umc::with_model(Position3::new(chain), inertia, torque, p).map_err(perr)?,
-            ),
-            _ => Inner::Pose(Umc::with_model(Pose6::new(chain), inertia, torque, p).map_err(perr)?),
+            "position" => {
+                let u = Umc::with_model(Position3::new(chain), inertia, torque, p).map_err(perr)?;
+                let st = u.new_state();
+                Inner::Position(u, st)
+            }
+            _ => {
+                let u = Umc::with_model(Pose6::new(chain), inertia, torque, p).map_err(perr)?;
+                let st = u.new_state();
+                Inner::Pose(u, st)
+            }
         };
         let out = inner.new_output();
         Ok(Self {

@@ -287,8 +287,9 @@ impl Robot {
                 // The Pose6 task's own coordinates (the same quaternion convention).
                 let mut x = vec![0.0; 7];
                 let mut jac = DMatrix::zeros(6, self.chain.dof());
-                let mut task = Pose6::new(self.chain.clone());
-                let _ = task.forward(&qv, &mut x, &mut jac);
+                let task = Pose6::new(self.chain.clone());
+                let mut scratch = task.new_scratch();
+                let _ = task.forward(&mut scratch, &qv, &mut x, &mut jac);
                 x
             }
             other => {
