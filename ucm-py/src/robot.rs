@@ -5,7 +5,9 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use ucm_core::Kinematics;
 use ucm_core::nalgebra::DMatrix;
-use ucm_kinematics::{ChainDynamics, Frame, JointLimits, Pose6, SerialChain, UrdfModel};
+use ucm_kinematics::{
+    ChainDynamics, DynamicsData, Frame, JointLimits, Pose6, SerialChain, UrdfModel,
+};
 
 use crate::UrdfError;
 use crate::args::read_into;
@@ -20,8 +22,9 @@ use crate::args::read_into;
 pub struct Robot {
     pub(crate) model: UrdfModel,
     pub(crate) chain: SerialChain,
-    /// The dynamics, or the message explaining why they cannot be built.
-    pub(crate) dynamics: Result<ChainDynamics, String>,
+    /// The dynamics (model and its buffers), or the message explaining why they cannot be
+    /// built.
+    pub(crate) dynamics: Result<(ChainDynamics, DynamicsData), String>,
     pub(crate) source: String,
     jac: DMatrix<f64>,
     mass: DMatrix<f64>,
@@ -72,7 +75,12 @@ impl Robot {
             f.translation.vector = p.into();
             chain.set_tool(f);
         }
-        let dynamics = ChainDynamics::new(&model, &chain).map_err(|e| format!("{source}: {e}"));
+        let dynamics = ChainDynamics::new(&model, &chain)
+            .map(|d| {
+                let data = d.new_data();
+                (d, data)
+            })
+            .map_err(|e| format!("{source}: {e}"));
         let n = chain.dof();
         Ok(Self {
             model,
@@ -88,6 +96,7 @@ impl Robot {
     pub(crate) fn dynamics(&self) -> PyResult<&ChainDynamics> {
         self.dynamics
             .as_ref()
+            .map(|(d, _)| d)
             .map_err(|e| UrdfError::new_err(e.clone()))
     }
 
@@ -240,14 +249,14 @@ impl Robot {
         )?;
         d.set_item("jacobian", matrix(py, &self.jac))?;
         if dynamics {
-            let dyn_ = self.dynamics.as_mut().map_err(|e| {
+            let (dyn_, data) = self.dynamics.as_mut().map_err(|e| {
                 UrdfError::new_err(format!("{e}; use dynamics=False for kinematics only"))
             })?;
-            dyn_.mass_matrix(&qv, &mut self.mass);
+            dyn_.mass_matrix(data, &qv, &mut self.mass);
             let mut g = vec![0.0; n];
-            dyn_.gravity_torque(&qv, &mut g);
+            dyn_.gravity_torque(data, &qv, &mut g);
             let mut b = vec![0.0; n];
-            dyn_.bias(&qv, &qdv, &mut b);
+            dyn_.bias(data, &qv, &qdv, &mut b);
             d.set_item("mass_matrix", matrix(py, &self.mass))?;
             d.set_item("gravity", PyArray1::from_slice(py, &g))?;
             d.set_item("bias", PyArray1::from_slice(py, &b))?;
@@ -315,12 +324,12 @@ impl Robot {
         read_into("q", q, &mut a)?;
         read_into("qd", qd, &mut b)?;
         read_into("qdd", qdd, &mut c)?;
-        let dyn_ = self
+        let (dyn_, data) = self
             .dynamics
             .as_mut()
             .map_err(|e| UrdfError::new_err(e.clone()))?;
         let mut tau = vec![0.0; n];
-        dyn_.inverse_dynamics(&a, &b, &c, &mut tau);
+        dyn_.inverse_dynamics(data, &a, &b, &c, &mut tau);
         Ok(PyArray1::from_slice(py, &tau))
     }
 
