@@ -735,15 +735,8 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             TaskAlpha::Consistent => {
                 self.sigma_per_task_axis(st, input, advance, dt, out);
                 // q̈_des = J# ẍ_des + N q̈_0, J# = A⁻¹Jᵀ(J A⁻¹ Jᵀ + λ²I)⁻¹.
-                stages::consistent_inverse(
-                    &st.jac,
-                    &st.inertia,
-                    lambda2,
-                    &mut st.y,
-                    &mut st.mm,
-                    &mut st.tmp_n,
-                )
-                .map_err(TickError::Kinematics)?;
+                stages::consistent_inverse(&st.jac, &st.inertia, lambda2, &mut st.y, &mut st.mm)
+                    .map_err(TickError::Kinematics)?;
                 let posture = if n > m {
                     let ns = &p.null_space;
                     for i in 0..n {

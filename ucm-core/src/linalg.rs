@@ -9,6 +9,7 @@ use nalgebra::DMatrix;
 /// Cholesky factorisation in place: on success the lower triangle of `a` holds `L` with
 /// `A = L Lᵀ` (the strict upper triangle is left untouched). Returns `false` if `a` is not
 /// (numerically) positive definite, not finite, or not square; `a` is then partly overwritten.
+#[inline]
 pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
     let n = a.nrows();
     if a.ncols() != n {
@@ -49,6 +50,7 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
 }
 
 /// Solves `L Lᵀ y = b` in place (`b` becomes `y`), with `l` from [`cholesky_in_place`].
+#[inline]
 pub fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut [f64]) {
     let n = l.nrows();
     let s = l.as_slice();
@@ -76,6 +78,7 @@ pub fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut [f64]) {
 }
 
 /// `true` if every off-diagonal entry of the square matrix `a` is zero.
+#[inline]
 pub fn is_diagonal(a: &DMatrix<f64>) -> bool {
     let n = a.nrows();
     a.as_slice()
@@ -85,6 +88,7 @@ pub fn is_diagonal(a: &DMatrix<f64>) -> bool {
 }
 
 /// `out = M v` on the full matrix, written without temporaries.
+#[inline]
 pub fn mat_vec(m: &DMatrix<f64>, v: &[f64], out: &mut [f64]) {
     let (r, c) = m.shape();
     let s = m.as_slice();
@@ -101,6 +105,7 @@ pub fn mat_vec(m: &DMatrix<f64>, v: &[f64], out: &mut [f64]) {
 }
 
 /// `out = Mᵀ v`.
+#[inline]
 pub fn mat_tr_vec(m: &DMatrix<f64>, v: &[f64], out: &mut [f64]) {
     let (r, c) = m.shape();
     let s = m.as_slice();
@@ -115,6 +120,7 @@ pub fn mat_tr_vec(m: &DMatrix<f64>, v: &[f64], out: &mut [f64]) {
 }
 
 /// `out = A B + λ² I` for `A` (`m × n`) and `B` (`n × m`); with `b = None`, `B = Aᵀ`.
+#[inline]
 pub fn gram(a: &DMatrix<f64>, b: Option<&DMatrix<f64>>, lambda2: f64, out: &mut DMatrix<f64>) {
     let (m, n) = a.shape();
     let sa = a.as_slice();

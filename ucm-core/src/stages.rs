@@ -28,6 +28,7 @@ use crate::plugin::KinematicsFault;
 
 /// The measured joint acceleration over the last period, $\ddot q_k = (\dot q_k - \dot
 /// q_{k-1})/\Delta t$ (rad/s², m/s²), the acceleration the DOB (3) compares with the torque.
+#[inline]
 pub fn measured_acceleration(qd: &[f64], qd_prev: &[f64], dt: f64, qdd: &mut [f64]) {
     for ((a, v), p) in qdd.iter_mut().zip(qd).zip(qd_prev) {
         *a = (v - p) / dt;
@@ -41,6 +42,7 @@ pub fn measured_acceleration(qd: &[f64], qd_prev: &[f64], dt: f64, qdd: &mut [f6
 /// $a_v = e^{-\omega_v\Delta t}$ (`Some(a_v)`), the acceleration seen is the true one through
 /// that low-pass, so the torque goes through the same filter (velocity-consistent DOB):
 /// $T_{ref} \leftarrow a_v T_{ref} + (1 - a_v)\tfrac12(T_{k-1} + T_{k-2})$.
+#[inline]
 pub fn torque_reference(
     velocity_pole: Option<f64>,
     torque_prev: &[f64],
@@ -67,6 +69,7 @@ pub fn torque_reference(
 ///
 /// with the pole $a = e^{-g_d\Delta t}$ (exact) or $1 - g_d\Delta t$ (forward Euler of (3))
 /// per joint in `pole`, and `an_qdd` $= A_n\ddot q_k$ (N·m, N).
+#[inline]
 pub fn dob(pole: &[f64], torque_ref: &[f64], an_qdd: &[f64], t_dis_hat: &mut [f64]) {
     for (((t, &a), r), m) in t_dis_hat.iter_mut().zip(pole).zip(torque_ref).zip(an_qdd) {
         let d = r - m;
@@ -80,6 +83,7 @@ pub fn dob(pole: &[f64], torque_ref: &[f64], an_qdd: &[f64], t_dis_hat: &mut [f6
 ///
 /// (N·m, N), with one pole `pole` for every joint and `model` = `None` when there is no
 /// [`crate::TorqueModel`].
+#[inline]
 pub fn reaction_observer(
     pole: f64,
     torque_ref: &[f64],
@@ -99,6 +103,7 @@ pub fn reaction_observer(
 ///
 /// # Errors
 /// [`KinematicsFault::Singular`] if $JJ^T + \lambda^2 I$ is not positive definite.
+#[inline]
 pub fn task_force(
     jac: &DMatrix<f64>,
     t_ext_hat: &[f64],
@@ -116,12 +121,14 @@ pub fn task_force(
 }
 
 /// The task velocity $\dot x = J\dot q$ (m/s, rad/s), from which $\dot e$ of (26) follows.
+#[inline]
 pub fn task_velocity(jac: &DMatrix<f64>, qd: &[f64], xd: &mut [f64]) {
     mat_vec(jac, qd, xd);
 }
 
 /// (29) and every other map of a task vector to the joints: $v^q = J^T v^x$ (for example
 /// $\sigma^q = J^T\sigma^x$, or a task force to joint torques).
+#[inline]
 pub fn transpose_map(jac: &DMatrix<f64>, v_task: &[f64], v_joint: &mut [f64]) {
     mat_tr_vec(jac, v_task, v_joint);
 }
@@ -138,6 +145,7 @@ pub fn transpose_map(jac: &DMatrix<f64>, v_task: &[f64], v_joint: &mut [f64]) {
 ///
 /// Reads `out.xd` ($\dot x$), `out.e` ($e$), `out.force` ($F_e$); writes `out.s`, `out.eta`,
 /// `out.mode`, `out.alpha`, `out.sigma_x`. Uses `c`, `rho`, `d_en` of `p`.
+#[inline]
 pub fn attraction_force(
     p: &UmcParams,
     xd_ref: &[f64],
@@ -174,6 +182,7 @@ pub fn attraction_force(
 /// The known part of $\dot\sigma^{dis}$ (16) on position axes, fed forward so that the
 /// σ-observer estimates only the unknown rest: $\ddot x^{ref}_i - c_i(\dot e_i - \dot\delta_i)$
 /// in position mode, 0 in force mode (m/s², rad/s²).
+#[inline]
 pub fn known_part(
     c: &[f64],
     mode: &[AxisMode],
@@ -204,6 +213,7 @@ pub fn known_part(
 /// known part ([`known_part`]; `None` for none) and the pole
 /// $a = e^{-g_\sigma\alpha\Delta t}$ per axis in `pole`.
 #[allow(clippy::too_many_arguments)]
+#[inline]
 pub fn sigma_observer(
     pole: &[f64],
     alpha: &[f64],
@@ -226,6 +236,7 @@ pub fn sigma_observer(
 
 /// The convergence law Ψ of (24)-(25) for one axis: $K\sigma$, $K|\sigma|^\beta
 /// \operatorname{sign}\sigma$ or $K \operatorname{sign}\sigma$.
+#[inline]
 pub fn psi(law: ConvergenceLaw, k: f64, sigma: f64) -> f64 {
     match law {
         ConvergenceLaw::Exponential => k * sigma,
@@ -233,6 +244,8 @@ pub fn psi(law: ConvergenceLaw, k: f64, sigma: f64) -> f64 {
         ConvergenceLaw::SlidingMode => k * sign(sigma),
     }
 }
+
+#[inline]
 
 fn sign(x: f64) -> f64 {
     if x > 0.0 {
@@ -246,6 +259,7 @@ fn sign(x: f64) -> f64 {
 
 /// Control law (22): $u_i = \kappa_i + \hat\sigma^{dis}_i - \alpha_i^{-1}\Psi_i(\sigma_i)$,
 /// with the known part κ (`None`: none, paper-literal) and `k` the gains $K$ (1/s).
+#[inline]
 pub fn control_law(
     law: ConvergenceLaw,
     k: &[f64],
@@ -268,6 +282,7 @@ pub fn control_law(
 /// acceleration is cut to $g_v(v_{max} - \dot x_i)$ (`ForcePositive`) or raised to
 /// $-g_v(v_{max} + \dot x_i)$ (`ForceNegative`), so the axis cannot exceed $v_{max}$ while it
 /// pushes. Returns `true` if some axis was cut.
+#[inline]
 pub fn saturated_speed_limit(
     v_max: &[f64],
     governor_bandwidth: f64,
@@ -312,6 +327,7 @@ pub struct InertiaFactor {
 
 impl InertiaFactor {
     /// An `n × n` zero inertia, not factored.
+    #[inline]
     pub fn new(n: usize) -> Self {
         Self {
             a_n: DMatrix::zeros(n, n),
@@ -322,11 +338,13 @@ impl InertiaFactor {
     }
 
     /// $A_n$ (kg·m², kg).
+    #[inline]
     pub fn matrix(&self) -> &DMatrix<f64> {
         &self.a_n
     }
 
     /// $A_n$ to overwrite; call [`factor`](InertiaFactor::factor) afterwards.
+    #[inline]
     pub fn matrix_mut(&mut self) -> &mut DMatrix<f64> {
         self.factored = false;
         &mut self.a_n
@@ -334,6 +352,7 @@ impl InertiaFactor {
 
     /// Factors $A_n$. Returns `false` (and the factor is unusable) if it is not positive
     /// definite or not finite.
+    #[inline]
     pub fn factor(&mut self) -> bool {
         self.chol.copy_from(&self.a_n);
         self.factored = cholesky_in_place(&mut self.chol);
@@ -344,12 +363,14 @@ impl InertiaFactor {
     }
 
     /// `true` after a successful [`factor`](InertiaFactor::factor) of the current matrix.
+    #[inline]
     pub fn is_factored(&self) -> bool {
         self.factored
     }
 
     /// Solves $A_n y = b$ in place (`b` becomes `y`). Requires a successful
     /// [`factor`](InertiaFactor::factor).
+    #[inline]
     pub fn solve(&self, b: &mut [f64]) {
         if self.diagonal {
             for (i, x) in b.iter_mut().enumerate() {
@@ -361,9 +382,12 @@ impl InertiaFactor {
     }
 
     /// `out = A_n v`.
+    #[inline]
     pub fn mul(&self, v: &[f64], out: &mut [f64]) {
         mat_vec(&self.a_n, v, out);
     }
+
+    #[inline]
 
     pub(crate) fn clear(&mut self) {
         self.a_n.fill(0.0);
@@ -374,26 +398,27 @@ impl InertiaFactor {
 
 /// The pieces of the dynamically consistent pseudo-inverse
 /// $J^\# = A_n^{-1}J^T(JA_n^{-1}J^T + \lambda^2 I)^{-1}$: writes $Y = A_n^{-1}J^T$ (`y`,
-/// `n × m`) and the factor of $M = JY + \lambda^2 I$ (`mm`, `m × m`); `tmp_n` is scratch of
-/// length `n`.
+/// `n × m`) and the factor of $M = JY + \lambda^2 I$ (`mm`, `m × m`).
 ///
 /// # Errors
 /// [`KinematicsFault::Singular`] if $M$ is not positive definite.
+#[inline]
 pub fn consistent_inverse(
     jac: &DMatrix<f64>,
     inertia: &InertiaFactor,
     lambda2: f64,
     y: &mut DMatrix<f64>,
     mm: &mut DMatrix<f64>,
-    tmp_n: &mut [f64],
 ) -> Result<(), KinematicsFault> {
     let (m, n) = jac.shape();
+    // Column r of Y is A_n⁻¹ (row r of J)ᵀ: written and solved in place (Y is column-major).
+    let ys = y.as_mut_slice();
     for r in 0..m {
-        for c in 0..n {
-            tmp_n[c] = jac[(r, c)];
+        let col = &mut ys[r * n..(r + 1) * n];
+        for (c, v) in col.iter_mut().enumerate() {
+            *v = jac[(r, c)];
         }
-        inertia.solve(&mut tmp_n[..n]);
-        y.column_mut(r).copy_from_slice(&tmp_n[..n]);
+        inertia.solve(col);
     }
     gram(jac, Some(y), lambda2, mm);
     if !cholesky_in_place(mm) {
@@ -405,6 +430,7 @@ pub fn consistent_inverse(
 /// Solves $M y = b$ in place with the factor of $M = JA_n^{-1}J^T + \lambda^2 I$ from
 /// [`consistent_inverse`] (or of $JJ^T + \lambda^2 I$ from [`task_force`]); for example the
 /// task inertia $\Lambda = M^{-1}$ column by column.
+#[inline]
 pub fn solve_task(mm: &DMatrix<f64>, b: &mut [f64]) {
     cholesky_solve_in_place(mm, b);
 }
@@ -415,6 +441,7 @@ pub fn solve_task(mm: &DMatrix<f64>, b: &mut [f64]) {
 /// [`consistent_inverse`]. `tmp_m` (length `m`) and `tmp_n` (length `n`) are scratch; with
 /// `qdd_0 = Some(_)` its buffer must not alias them.
 #[allow(clippy::too_many_arguments)]
+#[inline]
 pub fn resolve(
     jac: &DMatrix<f64>,
     y: &DMatrix<f64>,
@@ -442,6 +469,7 @@ pub fn resolve(
 /// The torque that moves only in the null space of $J$:
 /// $(I - J^T J^{\#T}) A_n\ddot q_0 = A_n\ddot q_0 - J^T M^{-1}J\ddot q_0$ (N·m, N), with `mm`
 /// the factor from [`consistent_inverse`]. Scratch `tmp_m` (`m`), `tmp_n` (`n`).
+#[inline]
 pub fn null_space_torque(
     jac: &DMatrix<f64>,
     inertia: &InertiaFactor,
@@ -462,6 +490,7 @@ pub fn null_space_torque(
 
 /// The interval the torque of joint `i` must stay in: $\pm T_{max}$ (`limit`), and within
 /// $r\Delta t$ of the previous torque (`rate`, N·m/s; infinite: no rate limit).
+#[inline]
 pub fn torque_bounds(limit: f64, rate: f64, prev: f64, dt: f64) -> (f64, f64) {
     let step = rate * dt;
     let (mut lo, mut hi) = (-limit, limit);
@@ -481,6 +510,7 @@ pub fn torque_bounds(limit: f64, rate: f64, prev: f64, dt: f64) -> (f64, f64) {
 /// [`torque_bounds`] (`limit`, `rate`, the previous torque `torque_prev`, period `dt`).
 /// Returns `true` if some joint hit a bound.
 #[allow(clippy::too_many_arguments)]
+#[inline]
 pub fn input_force(
     inertia: &InertiaFactor,
     qdd_des: &[f64],
@@ -764,7 +794,7 @@ mod tests {
         assert!(inertia.factor());
         let (mut y, mut mm) = (DMatrix::zeros(2, 1), DMatrix::zeros(1, 1));
         let (mut tmp_m, mut tmp_n) = ([0.0], [0.0; 2]);
-        consistent_inverse(&jac, &inertia, 0.0, &mut y, &mut mm, &mut tmp_n).unwrap();
+        consistent_inverse(&jac, &inertia, 0.0, &mut y, &mut mm).unwrap();
         assert!(close(y[(0, 0)], 1.0) && close(y[(1, 0)], 1.0 / 3.0));
         let mut qdd = [0.0; 2];
         resolve(

@@ -415,7 +415,6 @@ impl<K: Kinematics, I: NominalInertia, T: TorqueModel> TaskController for Baseli
                     lam2,
                     &mut w.ainv_jt,
                     &mut w.jaj,
-                    &mut w.tmp_n,
                 )
                 .is_ok()
         };
