@@ -246,7 +246,6 @@ pub fn psi(law: ConvergenceLaw, k: f64, sigma: f64) -> f64 {
 }
 
 #[inline]
-
 fn sign(x: f64) -> f64 {
     if x > 0.0 {
         1.0
@@ -388,7 +387,6 @@ impl InertiaFactor {
     }
 
     #[inline]
-
     pub(crate) fn clear(&mut self) {
         self.a_n.fill(0.0);
         self.chol.fill(0.0);
