@@ -72,9 +72,23 @@ pub struct Args {
     /// Random seed of sensor noise and jitter.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Use the paper's Table 1 gains unchanged instead of the tuned ones.
+    /// Use the paper's Table 1 gains unchanged instead of the tuned ones (with the library's
+    /// algorithm choices: consistent task α, exact observers, anti-windup, soft start). Same as
+    /// `--preset table1`.
     #[arg(long)]
     pub table1: bool,
+    /// Controller parameters: `tuned` (default, `ucm_robots::scenario::tuned_params`),
+    /// `table1` (as `--table1`), `paper-literal` (`UmcParams::paper_literal`: Table 1, the
+    /// paper-literal task mode, forward-Euler observers, no anti-windup, no soft start).
+    #[arg(long, value_name = "tuned|table1|paper-literal")]
+    pub preset: Option<String>,
+    /// Feed the controller the exact joint velocity instead of the encoder estimate (a
+    /// diagnostic, not a sensor).
+    #[arg(long)]
+    pub exact_velocity: bool,
+    /// Scale of the controller's nominal friction model against the plant's (0 = none).
+    #[arg(long, value_name = "F")]
+    pub friction_scale: Option<f64>,
     /// The controller's nominal inertia and friction from an identified model (JSON written
     /// by `ucm identify`) instead of the plant model. Pantograph scenarios only.
     #[arg(long, value_name = "MODEL.json")]
@@ -111,8 +125,23 @@ fn pantograph(scenario: Scenario, a: &Args) -> Result<RunRecord, CliError> {
         o.initial_offset = Some([dx, dy]);
     }
     if let Some(s) = finite("inertia-scale", a.inertia_scale)? {
+        use ucm_robots::scenario::{MAX_INERTIA_SCALE, MIN_INERTIA_SCALE};
+        if !(MIN_INERTIA_SCALE..=MAX_INERTIA_SCALE).contains(&s) {
+            return Err(CliError(format!(
+                "--inertia-scale must be in [{MIN_INERTIA_SCALE}, {MAX_INERTIA_SCALE}], got {s}"
+            )));
+        }
         o.inertia_scale = s;
     }
+    if let Some(f) = finite("friction-scale", a.friction_scale)? {
+        if !(0.0..=100.0).contains(&f) {
+            return Err(CliError(format!(
+                "--friction-scale must be in [0, 100], got {f}"
+            )));
+        }
+        o.friction_scale = f;
+    }
+    o.exact_velocity = a.exact_velocity;
     if let Some(k) = finite("stiffness", a.stiffness)? {
         o.stiffness = k;
     }
@@ -137,11 +166,20 @@ fn pantograph(scenario: Scenario, a: &Args) -> Result<RunRecord, CliError> {
         o.drop_rate = p;
     }
     if let Some(l) = finite("encoder-lines", a.encoder_lines)? {
+        use ucm_robots::scenario::MAX_ENCODER_LINES;
+        if !(1.0..=MAX_ENCODER_LINES).contains(&l) {
+            return Err(CliError(format!(
+                "--encoder-lines must be in [1, {MAX_ENCODER_LINES:e}], got {l}"
+            )));
+        }
         o.encoder.lines_per_rev = l;
     }
     if let Some(s) = finite("ft-noise", a.ft_noise)? {
-        if s < 0.0 {
-            return Err(CliError(format!("--ft-noise must be >= 0, got {s}")));
+        use ucm_robots::scenario::MAX_FT_NOISE;
+        if !(0.0..=MAX_FT_NOISE).contains(&s) {
+            return Err(CliError(format!(
+                "--ft-noise must be in [0, {MAX_FT_NOISE}] N, got {s}"
+            )));
         }
         o.sensor.noise_sigma = s;
     }
@@ -164,10 +202,22 @@ fn pantograph(scenario: Scenario, a: &Args) -> Result<RunRecord, CliError> {
         }
         o.duration = Some(d);
     }
-    o.params = Some(if a.table1 {
-        ucm_core::UmcParams::paper_table1()
-    } else {
-        tuned_params()
+    o.params = Some(match (a.preset.as_deref(), a.table1) {
+        (None | Some("tuned"), false) => tuned_params(),
+        (None | Some("table1"), true) | (Some("table1"), false) => {
+            ucm_core::UmcParams::paper_table1()
+        }
+        (Some("paper-literal"), false) => ucm_core::UmcParams::paper_literal(),
+        (Some(p @ ("tuned" | "paper-literal")), true) => {
+            return Err(CliError(format!(
+                "--table1 and --preset {p} exclude each other"
+            )));
+        }
+        (Some(other), _) => {
+            return Err(CliError(format!(
+                "--preset must be tuned, table1 or paper-literal, got `{other}`"
+            )));
+        }
     });
     let Some(path) = &a.model else {
         return Ok(run_scenario(&scenario, &o)?);
@@ -219,6 +269,9 @@ fn arm(scenario: ArmScenario, a: &Args) -> Result<RunRecord, CliError> {
         ("--torque-limit", a.torque_limit.is_some()),
         ("--duration", a.duration.is_some()),
         ("--table1", a.table1),
+        ("--preset", a.preset.is_some()),
+        ("--exact-velocity", a.exact_velocity),
+        ("--friction-scale", a.friction_scale.is_some()),
         ("--model", a.model.is_some()),
         (
             "--force-source other than sensor",
@@ -285,6 +338,9 @@ pub fn run(a: &Args) -> Result<(), CliError> {
             .map(|(k, v)| {
                 let v = if v.is_finite() {
                     json!(v)
+                } else if *v == f64::INFINITY {
+                    // A settle time that is never reached.
+                    json!("never")
                 } else {
                     serde_json::Value::Null
                 };

@@ -179,6 +179,22 @@ struct State {
     offset: Vec<f64>,
     /// Its rate.
     delta_dot: Vec<f64>,
+    /// `α^q = Jᵀ diag(α^x) J + λ²I`, factored ([`TaskAlpha::PaperLiteral`]; n × n).
+    alpha_q: DMatrix<f64>,
+    /// The observers' estimates before this tick, restored after a numerical fault.
+    t_dis_hold: Vec<f64>,
+    t_ext_hold: Vec<f64>,
+    sigma_hold: Vec<f64>,
+    /// Stiffness scheduling, per task axis: low-passed position and force (the high-pass
+    /// reference), the averaged products `F̃x̃` and `x̃²`, the estimate `K̂_e`, and the
+    /// low-passed task velocity (the virtual damping acts on `ẋ` minus it).
+    x_int: Vec<f64>,
+    x_lp: Vec<f64>,
+    f_lp: Vec<f64>,
+    fx_avg: Vec<f64>,
+    xx_avg: Vec<f64>,
+    k_hat: Vec<f64>,
+    xd_lp: Vec<f64>,
 }
 
 impl<K: Kinematics, I: NominalInertia> Umc<K, I, ()> {
@@ -266,6 +282,17 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             t_dis_hat: vec![0.0; n],
             offset: vec![0.0; m],
             delta_dot: vec![0.0; m],
+            alpha_q: DMatrix::zeros(n, n),
+            t_dis_hold: vec![0.0; n],
+            t_ext_hold: vec![0.0; n],
+            sigma_hold: vec![0.0; sig_len],
+            x_int: vec![0.0; m],
+            x_lp: vec![0.0; m],
+            f_lp: vec![0.0; m],
+            fx_avg: vec![0.0; m],
+            xx_avg: vec![0.0; m],
+            k_hat: params.stiffness.nominal.clone(),
+            xd_lp: vec![0.0; m],
         };
         Ok(Self {
             params,
@@ -338,9 +365,12 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             &mut st.sigma_dis_hat,
             &mut st.u_prev,
             &mut st.known_prev,
+            &mut st.fx_avg,
+            &mut st.xx_avg,
         ] {
             v.fill(0.0);
         }
+        st.k_hat.copy_from_slice(&self.params.stiffness.nominal);
     }
 
     /// One control period. Writes the torque and the diagnostics into `out`.
@@ -354,12 +384,40 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             self.safe_torque(input.q, input.qd, out);
             return Err(e);
         }
+        self.st.t_dis_hold.copy_from_slice(&self.st.t_dis_hat);
+        self.st.t_ext_hold.copy_from_slice(&self.st.t_ext_hat);
+        self.st.sigma_hold.copy_from_slice(&self.st.sigma_dis_hat);
         match self.tick(input, out) {
             Ok(()) => {
                 if out.torque.iter().all(|t| t.is_finite()) {
                     Ok(())
                 } else {
-                    self.reset();
+                    // Hold the estimates of the last good tick, as after any other fault:
+                    // the overflow came from this tick's inputs, not from the estimates.
+                    let st = &mut self.st;
+                    st.t_dis_hat.copy_from_slice(&st.t_dis_hold);
+                    st.t_ext_hat.copy_from_slice(&st.t_ext_hold);
+                    st.sigma_dis_hat.copy_from_slice(&st.sigma_hold);
+                    st.synced = false;
+                    for i in 0..st.k_hat.len() {
+                        let ok = [st.x_int[i], st.x_lp[i], st.f_lp[i], st.fx_avg[i]]
+                            .iter()
+                            .chain([&st.xx_avg[i], &st.k_hat[i], &st.xd_lp[i]])
+                            .all(|v| v.is_finite());
+                        if !ok {
+                            st.k_hat[i] = self.params.stiffness.nominal[i];
+                            for v in [
+                                &mut st.x_int,
+                                &mut st.x_lp,
+                                &mut st.f_lp,
+                                &mut st.fx_avg,
+                                &mut st.xx_avg,
+                                &mut st.xd_lp,
+                            ] {
+                                v[i] = 0.0;
+                            }
+                        }
+                    }
                     self.safe_torque(input.q, input.qd, out);
                     Err(TickError::Numerical)
                 }
@@ -589,6 +647,10 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 st.posture.copy_from_slice(input.q);
             }
             for i in 0..m {
+                st.x_int[i] = 0.0;
+                st.x_lp[i] = 0.0;
+                st.f_lp[i] = 0.0;
+                st.xd_lp[i] = out.xd[i];
                 st.offset[i] = if p.soft_start_speed[i].is_finite() {
                     out.e[i]
                 } else {
@@ -626,9 +688,10 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                         .model_torque(input.q, input.qd, &mut st.model_buf);
                 }
                 let a = st.a_rfob;
+                let beta = p.rfob_inertia_fraction;
                 for i in 0..n {
                     let model = if st.has_model { st.model_buf[i] } else { 0.0 };
-                    let d = st.torque_ref[i] - st.tmp_n[i] - model;
+                    let d = st.torque_ref[i] - beta * st.tmp_n[i] - model;
                     st.t_ext_hat[i] = a * st.t_ext_hat[i] + (1.0 - a) * d;
                 }
             }
@@ -647,6 +710,38 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 }
                 mat_vec(&st.jac, &st.t_ext_hat, &mut out.force);
                 cholesky_solve_in_place(&st.jj, &mut out.force);
+            }
+        }
+
+        // Stiffness scheduling: K̂_e from the high-passed position and force while the axis
+        // presses (last tick's mode), then f = min(1, K_en / K̂_e).
+        let sched = p.stiffness.enabled && !lit;
+        if sched {
+            let ae = libm::exp(-p.stiffness.estimate_bandwidth * dt);
+            let ah = libm::exp(-p.stiffness.damping_highpass * dt);
+            for i in 0..m {
+                // The position along the axis, as the integral of ẋ (only its changes
+                // matter; this works in any task tangent space).
+                st.x_int[i] += out.xd[i] * dt;
+                let xt = st.x_int[i] - st.x_lp[i];
+                let ft = out.force[i] - st.f_lp[i];
+                st.x_lp[i] = ae * st.x_lp[i] + (1.0 - ae) * st.x_int[i];
+                st.f_lp[i] = ae * st.f_lp[i] + (1.0 - ae) * out.force[i];
+                let pressing = match out.mode[i] {
+                    AxisMode::ForcePositive => out.force[i] > 0.25 * input.f_pos[i],
+                    AxisMode::ForceNegative => out.force[i] < 0.25 * input.f_neg[i],
+                    AxisMode::Position => false,
+                };
+                if update && pressing {
+                    st.fx_avg[i] = ae * st.fx_avg[i] + (1.0 - ae) * ft * xt;
+                    st.xx_avg[i] = ae * st.xx_avg[i] + (1.0 - ae) * xt * xt;
+                    if st.xx_avg[i] > STIFFNESS_MIN_EXCITATION {
+                        let k_en = p.stiffness.nominal[i];
+                        st.k_hat[i] =
+                            (st.fx_avg[i] / st.xx_avg[i]).clamp(k_en, k_en * p.stiffness.max_ratio);
+                    }
+                }
+                st.xd_lp[i] = ah * st.xd_lp[i] + (1.0 - ah) * out.xd[i];
             }
         }
 
@@ -675,6 +770,16 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 1.0
             };
             out.sigma_x[i] = eta + p.rho[i] * out.force[i];
+            if sched && mode.is_force() {
+                // f⁻¹ = K̂_e / K_en ≥ 1: the loop gain α/f, and the virtual damping
+                // D_v = D_en (1/f − 1) on the high-passed velocity.
+                let inv_f = st.k_hat[i] / p.stiffness.nominal[i];
+                if inv_f > 1.0 {
+                    out.alpha[i] *= inv_f;
+                    let d_v = p.d_en[i] * (inv_f - 1.0);
+                    out.sigma_x[i] += p.rho[i] * d_v * (out.xd[i] - st.xd_lp[i]);
+                }
+            }
         }
         // σ^q = Jᵀ σ^x (29).
         mat_tr_vec(&st.jac, &out.sigma_x, &mut out.sigma_q);
@@ -682,6 +787,31 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         if lit {
             let any_sat = out.mode.iter().any(|m| m.is_force());
             let alpha = if any_sat { literal_alpha_sat(p) } else { 1.0 };
+            // The loop gain from q̈ to σ̇^q = Jᵀσ̇^x is α^q = Jᵀ diag(α^x) J, not α I: (15)'s
+            // α mapped by the transformation that maps σ in (29). (With α I the σ-observer
+            // absorbs a gain error of 1/λ(JᵀJ) ≈ 45 on the pantograph and the loop diverges in
+            // contact; docs/simulation.md, "The paper's algorithm".)
+            let lambda2 = p.singularity_damping * p.singularity_damping;
+            for r in 0..n {
+                for c in 0..n {
+                    let mut v = 0.0;
+                    for k in 0..m {
+                        v += st.jac[(k, r)] * out.alpha[k] * st.jac[(k, c)];
+                    }
+                    st.alpha_q[(r, c)] = v + if r == c { lambda2 } else { 0.0 };
+                }
+            }
+            if !cholesky_in_place(&mut st.alpha_q) {
+                return Err(TickError::Kinematics(
+                    crate::plugin::KinematicsFault::Singular,
+                ));
+            }
+            for i in 0..n {
+                st.tmp_n[i] = (out.sigma_q[i] - st.sigma_prev[i]) / dt;
+                st.tmp_n2[i] = psi(p.law, p.k[i], out.sigma_q[i]);
+            }
+            cholesky_solve_in_place(&st.alpha_q, &mut st.tmp_n);
+            cholesky_solve_in_place(&st.alpha_q, &mut st.tmp_n2);
             for i in 0..n {
                 if update {
                     let a = if any_sat {
@@ -689,11 +819,11 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                     } else {
                         st.a_sigma_free[i]
                     };
-                    let d = st.u_prev[i] - (out.sigma_q[i] - st.sigma_prev[i]) / (alpha * dt);
+                    let d = st.u_prev[i] - st.tmp_n[i];
                     st.sigma_dis_hat[i] = a * st.sigma_dis_hat[i] + (1.0 - a) * d;
                 }
-                // (22): q̈_des = σ̂_dis − α⁻¹ Ψ(σ^q), with K per joint.
-                out.qdd_des[i] = st.sigma_dis_hat[i] - psi(p.law, p.k[i], out.sigma_q[i]) / alpha;
+                // (22): q̈_des = σ̂_dis − (α^q)⁻¹ Ψ(σ^q), with K per joint.
+                out.qdd_des[i] = st.sigma_dis_hat[i] - st.tmp_n2[i];
                 st.sigma_prev[i] = out.sigma_q[i];
                 st.alpha_prev[i] = alpha;
             }
@@ -878,6 +1008,10 @@ pub(crate) fn torque_bounds(p: &UmcParams, i: usize, prev: f64, dt: f64) -> (f64
     }
     (lo, hi)
 }
+
+/// `x̃²` (task unit²) the stiffness estimate needs before it is used: (2 µm)², about two encoder
+/// counts of the pantograph at its end effector.
+const STIFFNESS_MIN_EXCITATION: f64 = 4e-12;
 
 /// `ᾱ` of [`TaskAlpha::PaperLiteral`] while some axis is saturated: the largest `ρ_i D_en,i`.
 fn literal_alpha_sat(p: &UmcParams) -> f64 {

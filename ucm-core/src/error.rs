@@ -90,6 +90,17 @@ pub enum ParamError {
     /// configuration it was checked at.
     #[error("nominal inertia is not symmetric positive definite")]
     InertiaNotPositiveDefinite,
+    /// A parameter lies outside its documented range (finite and of the right sign, but too
+    /// large or too small).
+    #[error("parameter `{field}`[{index}] = {value} is outside its documented range")]
+    OutOfRange {
+        /// The parameter.
+        field: &'static str,
+        /// Index in a vector parameter (0 for scalars).
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
     /// The kinematics reports `coords < task`.
     #[error("kinematics stores {coords} coordinates for a task of dimension {task}")]
     Coordinates {

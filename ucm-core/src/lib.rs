@@ -135,8 +135,8 @@ mod velocity;
 pub use controller::{AxisMode, TickInput, TickOutput, Umc};
 pub use error::{InputField, ParamError, TickError};
 pub use params::{
-    AntiWindup, ConvergenceLaw, Discretization, ForceSource, NullSpace, TaskAlpha, UmcParams,
-    VelocitySource,
+    AntiWindup, ConvergenceLaw, Discretization, ForceSource, NullSpace, StiffnessScheduling,
+    TaskAlpha, UmcParams, VelocitySource,
 };
 pub use plugin::{
     ConstantInertia, JointSpace, Kinematics, KinematicsDims, KinematicsFault, NominalInertia,

@@ -127,6 +127,41 @@ pub struct NullSpace {
     pub posture: Option<Vec<f64>>,
 }
 
+/// Contact-stiffness scheduling: the force loop made independent of the environment's
+/// stiffness `K_e`, without being told it (derivation and measurements: `docs/robustness.md`, "Stiff contact without being told").
+///
+/// On an axis in force mode the loop gain α of (15) is `ρ D_en`: the paper's force loop assumes
+/// the contact behaves like the damper `D_en` around the loop's crossover, i.e. that the
+/// environment's corner frequency `K_e / D_e` is Table 1's `K_en / D_en` (294 rad/s) or lower.
+/// A stiffer contact raises the gain from the commanded acceleration to the force by
+/// `K_e / K_en` and adds a lightly damped mass-spring mode; the loop then rings. With this
+/// scheduling the controller estimates `K̂_e` online from the contact it measures and, on a
+/// force-mode axis, (a) divides the force loop's gain by `f⁻¹ = max(1, K̂_e / K_en)` (it runs the
+/// law (22) and the σ-observer with `α / f`, the observer's bandwidth unchanged) and (b) adds the
+/// virtual damping `D_v = D_en (1/f − 1)` on the high-passed task velocity to the attraction
+/// force, so that the contact seen by the loop has Table 1's corner frequency again. At
+/// `K̂_e ≤ K_en` it changes nothing.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StiffnessScheduling {
+    /// On or off (default `false`: the paper's fixed α; the pantograph scenarios of
+    /// `ucm-robots` turn it on).
+    pub enabled: bool,
+    /// `K_en`, the stiffness the gains are tuned for, N/m (N·m/rad on rotation axes), per task
+    /// axis. Default 5000 (Table 1).
+    pub nominal: Vec<f64>,
+    /// Bandwidth of the stiffness estimate, rad/s: `K̂_e = LPF(F̃ x̃) / LPF(x̃²)`, `x̃`, `F̃` the
+    /// task position and contact force high-passed at this bandwidth, accumulated while the
+    /// axis is in force mode and the force exceeds a quarter of its reference. Default 100
+    /// (measured on Exp-1 at 50 kN/m with the F/T sensor model: 20 gives force error 0.71,
+    /// 100 gives 0.051, 300 gives 0.058, 1000 gives 0.19).
+    pub estimate_bandwidth: f64,
+    /// Corner of the high-pass on the task velocity that the virtual damping acts on, rad/s
+    /// (slow motion along a surface is not damped). Default 50.
+    pub damping_highpass: f64,
+    /// Largest `K̂_e / K_en`. Default 1000.
+    pub max_ratio: f64,
+}
+
 /// All controller parameters. Build with [`UmcParams::new`] or [`UmcParams::paper_table1`],
 /// change fields, and hand to [`crate::Umc::new`], which validates them.
 #[derive(Clone, Debug, PartialEq)]
@@ -188,6 +223,15 @@ pub struct UmcParams {
     /// Damping of the safe output on a faulty tick, 1/s: `T_safe = T̂_dis − A_n (b q̇)`.
     /// Default 20.
     pub safe_damping: f64,
+    /// Fraction `β` of the inertial torque `A_n q̈` that the reaction force observer removes,
+    /// dimensionless, in `(0, 1]`. Default 0.8. With a nominal inertia `A_n = S A`, the RFOB's
+    /// estimate contains `(1 − βS)` times the commanded inertial force, a direct path from the
+    /// law's output back into the force it regulates; for `βS > 1` that path is positive
+    /// feedback and the loop breaks at `βS ≈ 1.11` on the pantograph (`docs/robustness.md`, "The reaction
+    /// force observer with a wrong model"). `β = 0.8` keeps `βS < 1` up to `S = 1.25`.
+    pub rfob_inertia_fraction: f64,
+    /// Contact-stiffness scheduling. Default: off, `K_en = 5000 N/m`.
+    pub stiffness: StiffnessScheduling,
 }
 
 impl UmcParams {
@@ -223,6 +267,14 @@ impl UmcParams {
             soft_start_bandwidth: 30.0,
             singularity_damping: 1e-6,
             safe_damping: 20.0,
+            rfob_inertia_fraction: 0.8,
+            stiffness: StiffnessScheduling {
+                enabled: false,
+                nominal: vec![5000.0; task],
+                estimate_bandwidth: 100.0,
+                damping_highpass: 50.0,
+                max_ratio: 1000.0,
+            },
         }
     }
 
@@ -233,6 +285,23 @@ impl UmcParams {
     pub fn paper_table1() -> Self {
         let mut p = Self::new(2, 2);
         p.k = vec![8000.0, 5000.0];
+        p
+    }
+
+    /// The paper's algorithm as written, for reproduction: Table 1 ([`UmcParams::paper_table1`]),
+    /// [`TaskAlpha::PaperLiteral`] (σ-observer and law on `σ^q = Jᵀσ^x`),
+    /// [`Discretization::ForwardEuler`], no anti-windup (no speed limit, the observers see the
+    /// commanded acceleration), no soft start, no stiffness scheduling, and an RFOB that removes
+    /// all of `A_n q̈` (`β = 1`). No torque limit (set one for a real drive).
+    pub fn paper_literal() -> Self {
+        let mut p = Self::paper_table1();
+        p.task_alpha = TaskAlpha::PaperLiteral;
+        p.discretization = Discretization::ForwardEuler;
+        p.anti_windup.saturated_speed_limit = vec![f64::INFINITY; 2];
+        p.anti_windup.observe_applied_acceleration = false;
+        p.soft_start_speed = vec![f64::INFINITY; 2];
+        p.stiffness.enabled = false;
+        p.rfob_inertia_fraction = 1.0;
         p
     }
 
@@ -318,6 +387,48 @@ impl UmcParams {
             }
         }
         nonnegative("singularity_damping", 0, self.singularity_damping)?;
+        positive("rfob_inertia_fraction", 0, self.rfob_inertia_fraction)?;
+        if self.rfob_inertia_fraction > 1.0 {
+            return Err(ParamError::OutOfRange {
+                field: "rfob_inertia_fraction",
+                index: 0,
+                value: self.rfob_inertia_fraction,
+            });
+        }
+        length("stiffness.nominal", &self.stiffness.nominal, m)?;
+        for (i, &x) in self.stiffness.nominal.iter().enumerate() {
+            positive("stiffness.nominal", i, x)?;
+        }
+        positive(
+            "stiffness.estimate_bandwidth",
+            0,
+            self.stiffness.estimate_bandwidth,
+        )?;
+        stable(
+            "stiffness.estimate_bandwidth",
+            0,
+            self.stiffness.estimate_bandwidth * self.dt,
+            1.0,
+        )?;
+        positive(
+            "stiffness.damping_highpass",
+            0,
+            self.stiffness.damping_highpass,
+        )?;
+        stable(
+            "stiffness.damping_highpass",
+            0,
+            self.stiffness.damping_highpass * self.dt,
+            1.0,
+        )?;
+        positive("stiffness.max_ratio", 0, self.stiffness.max_ratio)?;
+        if self.stiffness.max_ratio < 1.0 {
+            return Err(ParamError::OutOfRange {
+                field: "stiffness.max_ratio",
+                index: 0,
+                value: self.stiffness.max_ratio,
+            });
+        }
         nonnegative("safe_damping", 0, self.safe_damping)?;
         match self.law {
             ConvergenceLaw::Exponential => {

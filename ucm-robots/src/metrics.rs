@@ -5,7 +5,8 @@
 //! `force_rms_error_rel_x`, `force_rms_error_rel_y`, `force_rms_error_rel`,
 //! `force_rms_error_rel_contact`,
 //! `peak_force_ratio_x`, `peak_force_ratio_y`, `peak_force_ratio`, `settle_time_s`,
-//! `chatter_tv_per_s`, `max_abs_torque_nm`; flag `diverged`.
+//! `chatter_tv_per_s`, `max_abs_torque_nm`, `free_rms_position_error_all_m`, `time_to_1mm_s`,
+//! `approach_peak_speed_m_s`, `fault_ticks`; flags `diverged`, `faulted`.
 
 use crate::record::{RunRecord, columns as col};
 
@@ -17,6 +18,12 @@ pub const FORCE_MODE_MIN_S: f64 = 0.05;
 /// `free_rms_position_error_settled_m` skips this long after each tick in contact or in force
 /// mode, s (6/C with C = 40 1/s: the release transient).
 pub const RELEASE_SKIP_S: f64 = 0.15;
+/// Band of `time_to_1mm_s`, m.
+pub const APPROACH_BAND_M: f64 = 1e-3;
+/// The record column (1 on a tick where the controller's `step` returned an error) that
+/// `fault_ticks` counts.
+pub const FAULT_COLUMN: &str = "fault";
+
 /// Relative band of `settle_time_s`.
 pub const SETTLE_BAND: f64 = 0.05;
 /// The force must stay in the band this long to count as settled, s.
@@ -58,6 +65,8 @@ pub fn fill(rec: &mut RunRecord, diverged: bool) {
         rec.metrics.insert(k.to_string(), v);
     }
     rec.flags.insert("diverged".into(), diverged);
+    let faults = rec.metrics.get("fault_ticks").copied().unwrap_or(0.0);
+    rec.flags.insert("faulted".into(), faults > 0.0);
 }
 
 /// The metrics of a record (without the `diverged` flag), by name.
@@ -113,6 +122,45 @@ pub fn compute(rec: &RunRecord) -> Vec<(&'static str, f64)> {
         }
     }
     out.push(("free_rms_position_error_settled_m", rms(ss, cnt)));
+
+    // The approach: the whole free motion, and the time to within 1 mm before first contact.
+    let free_at = |k: usize| contact[k] == 0.0 && axes.iter().all(|a| a.mode[k] == 0.0);
+    let err_at = |k: usize| ((x[k] - xr[k]).powi(2) + (y[k] - yr[k]).powi(2)).sqrt();
+    let (mut ss, mut cnt) = (0.0, 0);
+    for k in (0..n).filter(|&k| free_at(k)) {
+        ss += err_at(k).powi(2);
+        cnt += 1;
+    }
+    out.push(("free_rms_position_error_all_m", rms(ss, cnt)));
+    let k_contact = contact.iter().position(|&c| c > 0.5).unwrap_or(n);
+    let time_to = match (0..k_contact)
+        .rev()
+        .find(|&k| !(free_at(k) && err_at(k) < APPROACH_BAND_M))
+    {
+        None if k_contact > 0 => t[0],
+        None => f64::NAN,
+        Some(k) if k + 1 < k_contact => t[k + 1],
+        Some(_) => f64::NAN,
+    };
+    out.push(("time_to_1mm_s", time_to));
+    let mut vmax: f64 = 0.0;
+    for k in 1..k_contact {
+        let h = t[k] - t[k - 1];
+        if h > 0.0 {
+            let v = ((x[k] - x[k - 1]).powi(2) + (y[k] - y[k - 1]).powi(2)).sqrt() / h;
+            vmax = vmax.max(v);
+        }
+    }
+    out.push((
+        "approach_peak_speed_m_s",
+        if k_contact > 1 { vmax } else { f64::NAN },
+    ));
+    if let Some(fault) = rec.column(FAULT_COLUMN).filter(|f| f.len() == n) {
+        out.push((
+            "fault_ticks",
+            fault.iter().filter(|&&f| f > 0.5).count() as f64,
+        ));
+    }
 
     // Force tracking error and peak ratio, per axis.
     let mut worst_err = f64::NAN;

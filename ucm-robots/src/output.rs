@@ -199,6 +199,8 @@ fn format_metric(v: Option<f64>) -> String {
                 format!("{v:.3e}")
             }
         }
+        // A settle time that is never reached.
+        Some(v) if v == f64::INFINITY => "never".to_string(),
         _ => "n/a".to_string(),
     }
 }
@@ -325,6 +327,7 @@ mod tests {
         assert_eq!(format_metric(Some(1.5e-6)), "1.500e-6");
         assert_eq!(format_metric(Some(f64::NAN)), "n/a");
         assert_eq!(format_metric(None), "n/a");
+        assert_eq!(format_metric(Some(f64::INFINITY)), "never");
     }
 
     #[test]

@@ -105,6 +105,9 @@ pub struct ScenarioOptions {
     pub substeps: usize,
     /// Nominal inertia scale `S`: `A_n = S · M(q)`. Default 1.
     pub inertia_scale: f64,
+    /// Scale of the controller's nominal friction model (used by the RFOB) against the
+    /// plant's: 0 = no friction model, 2 = twice the true friction. Default 1.
+    pub friction_scale: f64,
     /// Environment stiffness `K_e`, N/m. Default 5000.
     pub stiffness: f64,
     /// Environment damping `D_e`, N·s/m. Default 17.
@@ -154,6 +157,7 @@ impl Default for ScenarioOptions {
             dt: 200e-6,
             substeps: 2,
             inertia_scale: 1.0,
+            friction_scale: 1.0,
             stiffness: 5000.0,
             damping: 17.0,
             surface_friction: 0.0,
@@ -303,6 +307,12 @@ impl Scenario {
             },
             _ => ForceSource::Measured,
         };
+        if opts.force_source == ForceFeed::Rfob {
+            // Measured (docs/robustness.md): with the RFOB the stiffness scheduling costs more
+            // than it gives (Exp-1 nominal 0.089 against 0.030, 50 kN/m 0.23 against 0.058),
+            // because the RFOB estimate's inertial part enters the stiffness estimate.
+            p.stiffness.enabled = false;
+        }
         p.velocity_source = if opts.exact_velocity {
             VelocitySource::Exact
         } else {
@@ -325,6 +335,7 @@ pub fn tuned_params() -> UmcParams {
     p.k = vec![500.0, 500.0];
     p.dob_bandwidth = vec![500.0, 500.0];
     p.sigma_bandwidth = vec![500.0, 500.0];
+    p.stiffness.enabled = true;
     p
 }
 
@@ -353,6 +364,17 @@ pub enum SimError {
     },
 }
 
+/// Smallest and largest nominal inertia scale a run accepts: outside, `A_n` is not a model of
+/// the robot (at `1e-300` the controller faults on every tick).
+pub const MIN_INERTIA_SCALE: f64 = 0.01;
+/// See [`MIN_INERTIA_SCALE`].
+pub const MAX_INERTIA_SCALE: f64 = 100.0;
+/// Largest encoder resolution a run accepts, lines per motor revolution (beyond, the quantum
+/// is below 1e-12 rad, far under the f64 resolution of an angle).
+pub const MAX_ENCODER_LINES: f64 = 1e9;
+/// Largest F/T sensor noise a run accepts, N (σ; 50 × the largest force reference).
+pub const MAX_FT_NOISE: f64 = 100.0;
+
 /// Sane bounds: beyond them a run is `diverged` (see `docs/metrics.md`).
 pub mod bounds {
     /// Joint speed, rad/s (× 19 ≈ 9 000 rpm at the motor, beyond its rated speed).
@@ -367,7 +389,12 @@ pub mod bounds {
 pub fn run_scenario(scenario: &Scenario, opts: &ScenarioOptions) -> Result<RunRecord, SimError> {
     let plant = PantographPlant::new(scenario.plant);
     let params = scenario.controller_params(opts, &plant);
-    let mut ctrl = UmcController::new(plant, opts.inertia_scale, params.clone())?;
+    let mut ctrl = UmcController::with_friction_scale(
+        plant,
+        opts.inertia_scale,
+        opts.friction_scale,
+        params.clone(),
+    )?;
     run_with(scenario, opts, &mut ctrl, &params.torque_limit)
 }
 
@@ -390,12 +417,22 @@ pub fn run_with<C: TaskController>(
         (
             "encoder.lines_per_rev",
             opts.encoder.lines_per_rev,
-            opts.encoder.lines_per_rev >= 1.0 && opts.encoder.quantum().is_finite(),
+            (1.0..=MAX_ENCODER_LINES).contains(&opts.encoder.lines_per_rev),
+        ),
+        (
+            "sensor.noise_sigma",
+            opts.sensor.noise_sigma,
+            (0.0..=MAX_FT_NOISE).contains(&opts.sensor.noise_sigma),
         ),
         (
             "inertia_scale",
             opts.inertia_scale,
-            opts.inertia_scale > 0.0,
+            (MIN_INERTIA_SCALE..=MAX_INERTIA_SCALE).contains(&opts.inertia_scale),
+        ),
+        (
+            "friction_scale",
+            opts.friction_scale,
+            (0.0..=100.0).contains(&opts.friction_scale),
         ),
         (
             "stiffness",

@@ -139,6 +139,9 @@ pub struct NominalTorque {
     pub smoothing: f64,
     /// `false`: no model (the RFOB then removes only `A_n q̈`).
     pub enabled: bool,
+    /// Scale of the friction terms against the data sheet's, dimensionless (default 1): a
+    /// wrong friction model.
+    pub friction_scale: f64,
 }
 
 impl NominalTorque {
@@ -149,6 +152,7 @@ impl NominalTorque {
             scale,
             smoothing: 0.05,
             enabled,
+            friction_scale: 1.0,
         }
     }
 }
@@ -166,8 +170,9 @@ impl TorqueModel for NominalTorque {
         let m = &self.plant.params.motor;
         for i in 0..2 {
             out[i] = self.scale * h[i]
-                + m.coulomb_friction * (qd[i] / self.smoothing).tanh()
-                + m.viscous_friction * qd[i];
+                + self.friction_scale
+                    * (m.coulomb_friction * (qd[i] / self.smoothing).tanh()
+                        + m.viscous_friction * qd[i]);
         }
         true
     }
@@ -208,14 +213,22 @@ impl UmcController {
         inertia_scale: f64,
         params: UmcParams,
     ) -> Result<Self, ParamError> {
+        Self::with_friction_scale(plant, inertia_scale, 1.0, params)
+    }
+
+    /// As [`UmcController::new`], with the nominal friction model scaled by `friction_scale`
+    /// ([`NominalTorque::friction_scale`]).
+    pub fn with_friction_scale(
+        plant: PantographPlant,
+        inertia_scale: f64,
+        friction_scale: f64,
+        params: UmcParams,
+    ) -> Result<Self, ParamError> {
         let rfob = matches!(params.force_source, ForceSource::ReactionObserver { .. });
         let kin = Pantograph::default();
-        let umc = Umc::with_model(
-            kin,
-            ModelInertia::new(plant, inertia_scale),
-            NominalTorque::new(plant, inertia_scale, rfob),
-            params,
-        )?;
+        let mut model = NominalTorque::new(plant, inertia_scale, rfob);
+        model.friction_scale = friction_scale;
+        let umc = Umc::with_model(kin, ModelInertia::new(plant, inertia_scale), model, params)?;
         let out = umc.new_output();
         Ok(Self {
             umc,

@@ -10,7 +10,7 @@
 use ucm_robots::environment::Shape;
 use ucm_robots::pantograph::PlantParams;
 use ucm_robots::record::RunRecord;
-use ucm_robots::scenario::{Scenario, ScenarioOptions, TorqueLimit, run_scenario};
+use ucm_robots::scenario::{ForceFeed, Scenario, ScenarioOptions, TorqueLimit, run_scenario};
 
 const MAX_PEAK: f64 = 2.0;
 const MAX_FORCE_ERR: f64 = 0.10;
@@ -89,19 +89,27 @@ fn soft_environment_500_is_bounded() {
     assert_eq!(format!("{:?}", plain.metrics), format!("{:?}", r.metrics));
 }
 
-/// 50 kN/m with the default gains fails the bounds (pinned here so that a change is
-/// noticed); with the stiffness rule of `ucm_robots::tuning` it meets them.
+/// 50 kN/m with the default settings (the stiffness scheduling on, no stiffness given)
+/// meets the bounds; so does the stiffness rule of `ucm_robots::tuning` given the stiffness.
+/// Without the scheduling the default gains fail (pinned so that a change is noticed).
 #[test]
-fn stiff_environment_50000_needs_and_meets_the_rule() {
+fn stiff_environment_50000_without_being_told() {
     let plain = run(ScenarioOptions {
         stiffness: 50_000.0,
         ..ScenarioOptions::default()
     });
-    println!("{}", line("stiffness 50000, default gains", &plain));
+    assert_bounded("stiffness 50000, default (scheduling)", &plain);
+    let mut p = ucm_robots::scenario::tuned_params();
+    p.stiffness.enabled = false;
+    let fixed = run(ScenarioOptions {
+        stiffness: 50_000.0,
+        params: Some(p),
+        ..ScenarioOptions::default()
+    });
+    println!("{}", line("stiffness 50000, fixed alpha", &fixed));
     assert!(
-        metric(&plain, "force_rms_error_rel") > MAX_FORCE_ERR
-            || metric(&plain, "peak_force_ratio") > MAX_PEAK,
-        "the default gains now meet the bounds at 50 kN/m: update docs/robustness.md"
+        metric(&fixed, "force_rms_error_rel") > MAX_FORCE_ERR,
+        "the fixed-α gains now meet the bounds at 50 kN/m: update docs/robustness.md"
     );
     let r = run(ScenarioOptions {
         stiffness: 50_000.0,
@@ -109,6 +117,128 @@ fn stiff_environment_50000_needs_and_meets_the_rule() {
         ..ScenarioOptions::default()
     });
     assert_bounded("stiffness 50000 (rule)", &r);
+}
+
+/// Issue 12, item 2: 200 kN/m and 1 MN/m with the default settings do not diverge. The
+/// force-error bounds (0.10 and 0.25) are **not met** (docs/robustness.md); the measured
+/// values are pinned loosely so that a change is noticed.
+#[test]
+fn very_stiff_contact_does_not_diverge() {
+    for (k, worst) in [(200_000.0, 0.7), (1_000_000.0, 1.4)] {
+        let r = run(ScenarioOptions {
+            stiffness: k,
+            ..ScenarioOptions::default()
+        });
+        println!("{}", line(&format!("stiffness {k}"), &r));
+        assert!(!diverged(&r), "{k} N/m diverged");
+        let e = metric(&r, "force_rms_error_rel");
+        assert!(e.is_finite() && e < worst, "{k} N/m: force error {e}");
+    }
+}
+
+/// Issue 12, item 1: the RFOB with a wrong inertia (× 0.8 … × 1.2) and a wrong friction model
+/// (× 0 … × 2) on Exp-1..3: no divergence and peak ≤ 2 everywhere; force error ≤ 0.10 with the
+/// right friction model and everywhere on Exp-1. With a friction model × 0 or × 2 six cells of
+/// Exp-2 and Exp-3 miss it (0.101 … 0.124, docs/robustness.md): bounded here by 0.13.
+#[test]
+fn rfob_survives_a_wrong_model() {
+    let mut failures = Vec::new();
+    for s in [Scenario::exp1(), Scenario::exp2(), Scenario::exp3()] {
+        for scale in [0.8, 1.0, 1.2] {
+            for friction in [0.0, 1.0, 2.0] {
+                let r = run_scenario(
+                    &s,
+                    &ScenarioOptions {
+                        force_source: ForceFeed::Rfob,
+                        inertia_scale: scale,
+                        friction_scale: friction,
+                        ..ScenarioOptions::default()
+                    },
+                )
+                .unwrap();
+                let label = format!("{} rfob S={scale} friction x{friction}", s.name);
+                println!("{}", line(&label, &r));
+                let miss = friction != 1.0 && s.name != "exp1";
+                let max_err = if miss { 0.13 } else { MAX_FORCE_ERR };
+                if diverged(&r)
+                    || metric(&r, "peak_force_ratio") > MAX_PEAK
+                    || !(metric(&r, "force_rms_error_rel") <= max_err)
+                {
+                    failures.push(label);
+                }
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{failures:?}");
+}
+
+/// Both sides of the RFOB's inertia boundary (docs/robustness.md, "RFOB and a wrong
+/// inertia"): the path `(1 − βS)` from the commanded inertial force into the estimate turns
+/// into positive feedback at `βS ≈ 1.11`. With `β = 1` (the RFOB removing all of `A_n q̈`)
+/// `S = 1.1` already rings; with the default `β = 0.8`, `S = 1.3` holds and `S = 1.4` does not.
+#[test]
+fn rfob_inertia_boundary_both_sides() {
+    let rfob = |scale: f64, beta: f64| {
+        let mut p = ucm_robots::scenario::tuned_params();
+        p.rfob_inertia_fraction = beta;
+        run(ScenarioOptions {
+            force_source: ForceFeed::Rfob,
+            inertia_scale: scale,
+            params: Some(p),
+            ..ScenarioOptions::default()
+        })
+    };
+    let err = |r: &RunRecord| metric(r, "force_rms_error_rel");
+    let old = rfob(1.1, 1.0);
+    assert!(err(&old) > 0.5, "beta = 1, S = 1.1: {}", line("", &old));
+    let held = rfob(1.2, 0.8);
+    assert!(!diverged(&held) && err(&held) <= MAX_FORCE_ERR);
+    let inside = rfob(1.3, 0.8);
+    assert!(
+        !diverged(&inside) && err(&inside) < 0.2,
+        "{}",
+        line("", &inside)
+    );
+    let outside = rfob(1.4, 0.8);
+    assert!(err(&outside) > 0.5, "{}", line("", &outside));
+}
+
+/// Issue 12, item 4: the paper's algorithm (`UmcParams::paper_literal`) with the exact force
+/// and the exact velocity on Exp-1: no divergence, force error ≤ 0.05, peak ≤ 1.5.
+#[test]
+fn paper_literal_with_ideal_force_and_exact_velocity() {
+    let r = run(ScenarioOptions {
+        force_source: ForceFeed::Ideal,
+        exact_velocity: true,
+        params: Some(ucm_core::UmcParams::paper_literal()),
+        ..ScenarioOptions::default()
+    });
+    println!("{}", line("paper-literal, ideal, exact velocity", &r));
+    assert!(!diverged(&r));
+    assert!(metric(&r, "force_rms_error_rel") <= 0.05);
+    assert!(metric(&r, "peak_force_ratio") <= 1.5);
+    assert_eq!(metric(&r, "fault_ticks"), 0.0);
+}
+
+/// Issue 12, item 3: from a 3 cm offset Exp-1 is within 1 mm of its reference after at most
+/// 0.3 s, and the approach metrics are reported.
+#[test]
+fn approach_from_an_offset_is_measured() {
+    let r = run(ScenarioOptions {
+        initial_offset: Some([0.0, -0.03]),
+        ..ScenarioOptions::default()
+    });
+    let t = metric(&r, "time_to_1mm_s");
+    println!("time_to_1mm_s {t}, {}", line("offset", &r));
+    assert!(t > 0.0 && t <= 0.3, "time_to_1mm_s = {t}");
+    let v = metric(&r, "approach_peak_speed_m_s");
+    assert!(v > 0.1 && v < 0.3, "approach speed {v}");
+    // The whole free motion includes the approach: far larger than the windowed metric.
+    assert!(
+        metric(&r, "free_rms_position_error_all_m")
+            > 10.0 * metric(&r, "free_rms_position_error_m")
+    );
+    assert!(!r.flags["faulted"]);
 }
 
 /// The rule tolerates a wrong nominal stiffness by a factor of 2 either way at 50 kN/m.
@@ -256,11 +386,10 @@ fn documented_boundaries_hold() {
             ..ScenarioOptions::default()
         })
     };
-    let cases: [(&str, RunRecord, bool); 8] = [
+    let cases: [(&str, RunRecord, bool); 7] = [
         ("30 kN/m, default gains", stiff(30_000.0, false), true),
-        ("50 kN/m, default gains", stiff(50_000.0, false), false),
-        ("60 kN/m, stiffness rule", stiff(60_000.0, true), true),
-        ("70 kN/m, stiffness rule", stiff(70_000.0, true), false),
+        ("50 kN/m, default gains", stiff(50_000.0, false), true),
+        ("70 kN/m, default gains", stiff(70_000.0, false), false),
         (
             "delay 3 ticks",
             run(ScenarioOptions {
