@@ -32,11 +32,12 @@ fn overflow_fault_holds_the_disturbance_estimate() {
     }
     let held = out.t_dis_hat[0];
     assert!((held - load).abs() < 0.01, "T̂_dis = {held}");
-    // Finite inputs whose error overflows: e = q − x_ref = −∞.
+    // A finite velocity whose difference quotient overflows: (q̇_k − q̇_{k−1})/Δt = ∞, and the
+    // DOB estimate with it.
     let bad = TickInput {
-        q: &[-1e308],
-        qd: &[0.0],
-        x_ref: &[1e308],
+        q: &[q],
+        qd: &[1e306],
+        x_ref: &[0.0],
         xd_ref: &[0.0],
         xdd_ref: &[0.0],
         f_pos: &[2.0],
@@ -45,11 +46,26 @@ fn overflow_fault_holds_the_disturbance_estimate() {
         dt,
     };
     assert_eq!(umc.step(&bad, &mut out), Err(TickError::Numerical));
-    // The safe torque holds the estimate (no model, q̇ = 0: T_safe = T̂_dis).
+    // The safe torque holds the estimate (no model: T_safe = T̂_dis − A_n b q̇, clamped to
+    // the torque limit, here none; q̇ = 1e306 makes the damping term dominate, so check the
+    // estimate through the next tick instead) and is finite.
+    assert!(out.torque[0].is_finite());
+    let calm = TickInput {
+        q: &[q],
+        qd: &[qd],
+        x_ref: &[0.0],
+        xd_ref: &[0.0],
+        xdd_ref: &[0.0],
+        f_pos: &[2.0],
+        f_neg: &[-2.0],
+        force: Some(&[0.0]),
+        dt,
+    };
+    umc.step(&calm, &mut out).unwrap();
     assert!(
-        (out.torque[0] - held).abs() < 1e-9,
-        "safe torque {} after the overflow, estimate was {held}",
-        out.torque[0]
+        (out.t_dis_hat[0] - held).abs() < 1e-6,
+        "estimate {} after the overflow, was {held}",
+        out.t_dis_hat[0]
     );
     // And the next good tick continues from it: no drift, the load stays compensated.
     for _ in 0..500 {

@@ -284,10 +284,24 @@ fn rfob_never_diverges_and_peak_below_two() {
     assert!(failures.is_empty(), "RFOB failures: {failures:?}");
 }
 
-/// Not a bound: prints the ideal-force runs for the report.
+/// `value` is the number quoted in the docs (`quoted`, given to the docs' precision): within
+/// 1 % or `abs` of it.
+fn quoted(label: &str, value: f64, quoted: f64, abs: f64) {
+    assert!(
+        (value - quoted).abs() <= abs.max(0.01 * quoted.abs()),
+        "{label}: {value} but the docs quote {quoted}: update docs/simulation.md"
+    );
+}
+
+/// The ideal-force rows of docs/simulation.md ("Results"): force error and peak ratio as
+/// quoted, no divergence, with and without the 3 cm offset.
 #[test]
 fn ideal_force_runs_are_reported() {
-    for s in [Scenario::exp1(), Scenario::exp2(), Scenario::exp3()] {
+    for (s, err, peak) in [
+        (Scenario::exp1(), 0.0010, 1.001),
+        (Scenario::exp2(), 0.0014, 1.021),
+        (Scenario::exp3(), 0.0373, 1.082),
+    ] {
         for off in [None, Some([0.0, -0.03])] {
             let rec = run(&s, ForceFeed::Ideal, off);
             assert!(
@@ -295,33 +309,58 @@ fn ideal_force_runs_are_reported() {
                 "{} ideal {:?} diverged",
                 s.name, off
             );
+            let label = format!("{} ideal {off:?}", s.name);
+            quoted(&label, rec.metrics["force_rms_error_rel"], err, 5e-5);
+            quoted(&label, rec.metrics["peak_force_ratio"], peak, 5e-4);
         }
     }
 }
 
-/// Not a bound: Table 1 as is (no tuning) for comparison, and the exact-velocity diagnostic.
+/// The "Table 1 gains" rows of docs/simulation.md (Table 1's gains with this library's
+/// algorithm, the F/T sensor model), and the exact-velocity diagnostic of the same page:
+/// Table 1 with the ideal force is limited by the encoder-derived velocity (4.6 % on Exp-1),
+/// not by its gains (0.00 % with the exact velocity).
 #[test]
 fn table1_and_exact_velocity_are_reported() {
-    for s in [Scenario::exp1(), Scenario::exp2(), Scenario::exp3()] {
-        for feed in [ForceFeed::Ideal, ForceFeed::Sensor] {
-            print!("Table 1: ");
-            run_opts(
-                &s,
-                ScenarioOptions {
-                    force_source: feed,
-                    params: Some(ucm_core::UmcParams::paper_table1()),
-                    ..ScenarioOptions::default()
-                },
-            );
-        }
-        print!("exact velocity: ");
-        run_opts(
+    for (s, err, peak, free_mm) in [
+        (Scenario::exp1(), 0.0642, 1.100, 0.360),
+        (Scenario::exp2(), 0.0964, 1.247, 0.252),
+        (Scenario::exp3(), 0.2519, 1.090, 0.250),
+    ] {
+        print!("Table 1: ");
+        let rec = run_opts(
             &s,
             ScenarioOptions {
-                force_source: ForceFeed::Rfob,
-                exact_velocity: true,
+                force_source: ForceFeed::Sensor,
+                params: Some(ucm_core::UmcParams::paper_table1()),
                 ..ScenarioOptions::default()
             },
+        );
+        let label = format!("{} Table 1 sensor", s.name);
+        quoted(&label, rec.metrics["force_rms_error_rel"], err, 5e-5);
+        quoted(&label, rec.metrics["peak_force_ratio"], peak, 5e-4);
+        quoted(
+            &label,
+            rec.metrics["free_rms_position_error_m"] * 1e3,
+            free_mm,
+            5e-4,
+        );
+    }
+    for (exact, err) in [(false, 0.0460), (true, 0.0)] {
+        let rec = run_opts(
+            &Scenario::exp1(),
+            ScenarioOptions {
+                force_source: ForceFeed::Ideal,
+                exact_velocity: exact,
+                params: Some(ucm_core::UmcParams::paper_table1()),
+                ..ScenarioOptions::default()
+            },
+        );
+        quoted(
+            &format!("exp1 Table 1 ideal, exact velocity {exact}"),
+            rec.metrics["force_rms_error_rel"],
+            err,
+            5e-5,
         );
     }
 }
@@ -356,18 +395,21 @@ fn plant_geometry_matches_ucm_kinematics() {
     }
 }
 
-/// Not a bound: fault injection on Exp-1 with the sensor (nominal inertia scale, stiff
-/// environment, measurement delay, period jitter, surface friction, continuous torque limit).
+/// Fault injection on Exp-1 with the sensor: the rows of docs/robustness.md's first table
+/// (force error and peak ratio as quoted there), and surface friction μ = 0.3 (within the
+/// bounds; not in the table).
 #[test]
 fn fault_injection_is_reported() {
     let base = ScenarioOptions::default();
-    let cases: Vec<(&str, ScenarioOptions)> = vec![
+    let cases: Vec<(&str, ScenarioOptions, f64, f64)> = vec![
         (
             "S = 0.5",
             ScenarioOptions {
                 inertia_scale: 0.5,
                 ..base.clone()
             },
+            0.0105,
+            1.036,
         ),
         (
             "S = 2",
@@ -375,6 +417,8 @@ fn fault_injection_is_reported() {
                 inertia_scale: 2.0,
                 ..base.clone()
             },
+            0.0149,
+            1.026,
         ),
         (
             "K_e = 50 kN/m",
@@ -382,6 +426,8 @@ fn fault_injection_is_reported() {
                 stiffness: 50_000.0,
                 ..base.clone()
             },
+            0.0514,
+            1.795,
         ),
         (
             "delay 1 tick",
@@ -389,25 +435,34 @@ fn fault_injection_is_reported() {
                 delay_ticks: 1,
                 ..base.clone()
             },
+            0.0130,
+            1.022,
         ),
         (
-            "jitter 10 %",
+            "jitter 20 %",
             ScenarioOptions {
-                jitter: 0.1,
+                jitter: 0.2,
                 ..base.clone()
             },
-        ),
-        (
-            "mu = 0.3",
-            ScenarioOptions {
-                surface_friction: 0.3,
-                ..base.clone()
-            },
+            0.0109,
+            1.020,
         ),
     ];
-    for (name, opts) in cases {
+    for (name, opts, err, peak) in cases {
         print!("{name}: ");
         let rec = run_opts(&Scenario::exp1(), opts);
-        assert!(!rec.metrics["max_abs_torque_nm"].is_nan());
+        quoted(name, rec.metrics["force_rms_error_rel"], err, 5e-5);
+        quoted(name, rec.metrics["peak_force_ratio"], peak, 5e-4);
+        assert_eq!(rec.metrics["fault_ticks"], 0.0, "{name}");
     }
+    let rec = run_opts(
+        &Scenario::exp1(),
+        ScenarioOptions {
+            surface_friction: 0.3,
+            ..base
+        },
+    );
+    assert!(!rec.flags["diverged"]);
+    assert!(rec.metrics["force_rms_error_rel"] <= 0.10);
+    assert!(rec.metrics["peak_force_ratio"] <= 2.0);
 }
