@@ -162,7 +162,8 @@ fn rfob_survives_a_wrong_model() {
                 let max_err = if miss { 0.13 } else { MAX_FORCE_ERR };
                 if diverged(&r)
                     || metric(&r, "peak_force_ratio") > MAX_PEAK
-                    || !(metric(&r, "force_rms_error_rel") <= max_err)
+                    || metric(&r, "force_rms_error_rel").is_nan()
+                    || metric(&r, "force_rms_error_rel") > max_err
                 {
                     failures.push(label);
                 }
