@@ -40,8 +40,8 @@
 //! the law per task axis with the diagonal $\alpha^x$ and maps the desired task acceleration
 //! to the joints with $J^\# = A_n^{-1}J^T(JA_n^{-1}J^T + \lambda^2 I)^{-1}$: the loop gain is then
 //! $\alpha^x$ exactly. $\sigma^q = J^T\sigma^x$ is still computed and reported.
-//! [`TaskAlpha::PaperLiteral`] runs (21)-(22) on $\sigma^q$ with $\alpha^q = \bar\alpha I$
-//! (square robots only). The tests compare the two.
+//! [`TaskAlpha::PaperLiteral`] runs (21)-(22) on $\sigma^q$ with
+//! $\alpha^q = J^T \alpha^x J$ (square robots only). The tests compare the two.
 //!
 //! For redundant robots ($n > m$) the null space of $J$ carries a posture task ([`NullSpace`]).
 //!

@@ -38,10 +38,12 @@ pub enum TaskAlpha {
     /// exactly `α^x`, whatever `J(q)` is.
     Consistent,
     /// The paper read literally: `σ^q = Jᵀσ^x` (29), then the configuration-space observer and
-    /// law of §II-C with `α^q = ᾱ I`, where `ᾱ = 1` while no task axis is saturated and
-    /// `ρ D_en` (largest over saturated axes) otherwise. The true loop gain is `Jᵀ α^x J`, and the
-    /// σ-observer must absorb the mismatch. `K` and `L_σ` are then used per joint, so this mode
-    /// needs `n = m`.
+    /// law of §II-C on `σ^q`, with the configuration-space loop gain `α^q = Jᵀ diag(α^x) J`
+    /// (the α of (15) per task axis, mapped like σ). Before issue 12 this mode used
+    /// `α^q = ᾱ I` and diverged in contact on the pantograph, where `JᵀJ ≈ 0.022 I`
+    /// (`docs/simulation.md`, "The paper's algorithm"). The observer's pole is `g_σ ᾱ`, `ᾱ = 1`
+    /// while no task axis is saturated and the largest `ρ D_en` otherwise. `K` and `L_σ` are
+    /// used per joint, so this mode needs `n = m`.
     PaperLiteral,
 }
 

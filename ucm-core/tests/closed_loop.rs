@@ -471,10 +471,12 @@ fn two_link_plant(q0: [f64; 2]) -> TwoLinkPlant {
 }
 
 /// α in task space: on a 2-link arm with configuration-dependent inertia and Coriolis forces,
-/// the consistent choice tracks a circle to a fraction of a micrometre; the paper-literal one
-/// (σ^q = Jᵀσ^x with α^q = I, true loop gain JᵀJ) does not converge with the same gains.
+/// both choices track a circle to a fraction of a micrometre. The paper-literal one runs (21)-(22)
+/// on σ^q = Jᵀσ^x with α^q = Jᵀ diag(α^x) J, the true loop gain. (With α^q = I, as before
+/// issue 12, it did not converge here with the same gains: the loop gain JᵀJ was absorbed by
+/// the σ-observer alone.)
 #[test]
-fn consistent_alpha_beats_paper_literal_on_a_two_link_arm() {
+fn paper_literal_alpha_q_tracks_like_consistent_on_a_two_link_arm() {
     let q0 = [0.4, 1.2];
     for scale in [1.0, 0.7] {
         let nominal = || ModelInertia {
@@ -487,7 +489,7 @@ fn consistent_alpha_beats_paper_literal_on_a_two_link_arm() {
             "A_n = {scale} M(q): path error rms consistent {consistent:.3e} m, literal {literal:.3e} m"
         );
         assert!(consistent < 1e-6);
-        assert!(literal > 100.0 * consistent);
+        assert!(literal < 1e-6);
     }
 }
 
@@ -715,6 +717,9 @@ fn reaction_force_observer_regulates_the_force() {
 fn rfob_wall(k: f64) -> (f64, f64) {
     let mut p = UmcParams::new(1, 1);
     p.force_source = ForceSource::ReactionObserver { bandwidth: 2500.0 };
+    // The rule K g_σ < g_r² was measured with the RFOB removing all of A_n q̈ (the exact
+    // model here, so β < 1 buys nothing).
+    p.rfob_inertia_fraction = 1.0;
     p.k = vec![k];
     let mut umc = Umc::new(JointSpace { dof: 1 }, ConstantInertia::diagonal(&[0.5]), p).unwrap();
     let mut plant = PointMass::new(&[0.5], &[0.0]);
@@ -736,7 +741,10 @@ fn rfob_wall(k: f64) -> (f64, f64) {
             force: None,
             dt: DT,
         };
-        umc.step(&input, &mut out).unwrap();
+        if umc.step(&input, &mut out).is_err() {
+            // The unstable case can overflow: a fault is a failed regulation.
+            return (f64::INFINITY, f64::INFINITY);
+        }
         forces.push((t, plant.contact_force()[0], out.force[0]));
         plant.advance(&out.torque, DT);
     }
