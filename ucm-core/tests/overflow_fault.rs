@@ -5,13 +5,14 @@ use ucm_core::{ConstantInertia, JointSpace, TickError, TickInput, Umc, UmcParams
 
 #[test]
 fn overflow_fault_holds_the_disturbance_estimate() {
-    let mut umc = Umc::new(
+    let umc = Umc::new(
         JointSpace { dof: 1 },
         ConstantInertia::diagonal(&[1.0]),
         UmcParams::new(1, 1),
     )
     .unwrap();
     let mut out = umc.new_output();
+    let mut state = umc.new_state();
     // A unit mass under a constant 0.5 N load, held at its reference: T̂_dis → 0.5 N.
     let (mut q, mut qd, dt, load) = (0.0_f64, 0.0_f64, 200e-6, 0.5);
     for _ in 0..5000 {
@@ -26,7 +27,7 @@ fn overflow_fault_holds_the_disturbance_estimate() {
             force: Some(&[0.0]),
             dt,
         };
-        umc.step(&input, &mut out).unwrap();
+        umc.step(&mut state, &input, &mut out).unwrap();
         qd += dt * (out.torque[0] - load);
         q += dt * qd;
     }
@@ -45,7 +46,10 @@ fn overflow_fault_holds_the_disturbance_estimate() {
         force: Some(&[0.0]),
         dt,
     };
-    assert_eq!(umc.step(&bad, &mut out), Err(TickError::Numerical));
+    assert_eq!(
+        umc.step(&mut state, &bad, &mut out),
+        Err(TickError::Numerical)
+    );
     // The safe torque holds the estimate (no model: T_safe = T̂_dis − A_n b q̇, clamped to
     // the torque limit, here none; q̇ = 1e306 makes the damping term dominate, so check the
     // estimate through the next tick instead) and is finite.
@@ -61,7 +65,7 @@ fn overflow_fault_holds_the_disturbance_estimate() {
         force: Some(&[0.0]),
         dt,
     };
-    umc.step(&calm, &mut out).unwrap();
+    umc.step(&mut state, &calm, &mut out).unwrap();
     assert!(
         (out.t_dis_hat[0] - held).abs() < 1e-6,
         "estimate {} after the overflow, was {held}",
@@ -80,7 +84,7 @@ fn overflow_fault_holds_the_disturbance_estimate() {
             force: Some(&[0.0]),
             dt,
         };
-        umc.step(&input, &mut out).unwrap();
+        umc.step(&mut state, &input, &mut out).unwrap();
         assert!(out.torque.iter().all(|t| t.is_finite()));
         qd += dt * (out.torque[0] - load);
         q += dt * qd;
