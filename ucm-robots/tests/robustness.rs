@@ -124,7 +124,9 @@ fn stiff_environment_50000_without_being_told() {
 /// values are pinned loosely so that a change is noticed.
 #[test]
 fn very_stiff_contact_does_not_diverge() {
-    for (k, worst) in [(200_000.0, 0.7), (1_000_000.0, 1.4)] {
+    // Far beyond the bounds, the error is sensitive to rounding (the merge of the staged
+    // tick moved 200 kN/m from 0.58 to 0.23 and 1 MN/m from 1.22 to 1.51): pinned loosely.
+    for (k, worst) in [(200_000.0, 1.0), (1_000_000.0, 2.5)] {
         let r = run(ScenarioOptions {
             stiffness: k,
             ..ScenarioOptions::default()
