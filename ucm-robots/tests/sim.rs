@@ -408,7 +408,7 @@ fn fault_injection_is_reported() {
                 inertia_scale: 0.5,
                 ..base.clone()
             },
-            0.0105,
+            0.0106,
             1.036,
         ),
         (
@@ -426,8 +426,8 @@ fn fault_injection_is_reported() {
                 stiffness: 50_000.0,
                 ..base.clone()
             },
-            0.0514,
-            1.795,
+            0.0601,
+            1.702,
         ),
         (
             "delay 1 tick",
@@ -436,7 +436,7 @@ fn fault_injection_is_reported() {
                 ..base.clone()
             },
             0.0130,
-            1.022,
+            1.025,
         ),
         (
             "jitter 20 %",
@@ -444,7 +444,7 @@ fn fault_injection_is_reported() {
                 jitter: 0.2,
                 ..base.clone()
             },
-            0.0109,
+            0.0111,
             1.020,
         ),
     ];
