@@ -195,6 +195,9 @@ pub struct UmcState<K: Kinematics, I: NominalInertia, M: TorqueModel> {
     t_dis_hold: Vec<f64>,
     t_ext_hold: Vec<f64>,
     sigma_hold: Vec<f64>,
+    /// The torque applied before this tick, restored after a numerical fault (the safe
+    /// torque is rate-limited against it).
+    torque_hold: Vec<f64>,
     /// Stiffness scheduling, per task axis: the position as the integral of ẋ, its and the
     /// force's low-passes (the high-pass reference), the averaged products `F̃x̃` and `x̃²`,
     /// the estimate `K̂_e`, and the low-passed task velocity (the virtual damping acts on `ẋ`
@@ -397,6 +400,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             t_dis_hold: vec![0.0; n],
             t_ext_hold: vec![0.0; n],
             sigma_hold: vec![0.0; sig_len],
+            torque_hold: vec![0.0; n],
             x_int: vec![0.0; m],
             x_lp: vec![0.0; m],
             f_lp: vec![0.0; m],
@@ -468,6 +472,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         state.t_dis_hold.copy_from_slice(&state.t_dis_hat);
         state.t_ext_hold.copy_from_slice(&state.t_ext_hat);
         state.sigma_hold.copy_from_slice(&state.sigma_dis_hat);
+        state.torque_hold.copy_from_slice(&state.torque_prev);
         match self.tick(state, input, out) {
             Ok(()) => {
                 if out.torque.iter().all(|t| t.is_finite()) {
@@ -479,6 +484,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                     st.t_dis_hat.copy_from_slice(&st.t_dis_hold);
                     st.t_ext_hat.copy_from_slice(&st.t_ext_hold);
                     st.sigma_dis_hat.copy_from_slice(&st.sigma_hold);
+                    st.torque_prev.copy_from_slice(&st.torque_hold);
                     st.synced = false;
                     for i in 0..st.k_hat.len() {
                         let vals = [
