@@ -11,6 +11,7 @@ use ucm_robots::environment::Shape;
 use ucm_robots::pantograph::PlantParams;
 use ucm_robots::record::RunRecord;
 use ucm_robots::scenario::{ForceFeed, Scenario, ScenarioOptions, TorqueLimit, run_scenario};
+use ucm_robots::sim::Supervision;
 
 const MAX_PEAK: f64 = 2.0;
 const MAX_FORCE_ERR: f64 = 0.10;
@@ -126,16 +127,45 @@ fn stiff_environment_50000_without_being_told() {
 fn very_stiff_contact_does_not_diverge() {
     // Far beyond the bounds, the error is sensitive to rounding (the merge of the staged
     // tick moved 200 kN/m from 0.58 to 0.23 and 1 MN/m from 1.22 to 1.51): pinned loosely.
+    // The bare controller (`--no-supervisor`): the bounds are the controller's.
     for (k, worst) in [(200_000.0, 1.0), (1_000_000.0, 2.5)] {
         let r = run(ScenarioOptions {
             stiffness: k,
+            supervisor: Supervision::Off,
             ..ScenarioOptions::default()
         });
-        println!("{}", line(&format!("stiffness {k}"), &r));
+        println!("{}", line(&format!("stiffness {k}, bare"), &r));
         assert!(!diverged(&r), "{k} N/m diverged");
         let e = metric(&r, "force_rms_error_rel");
         assert!(e.is_finite() && e < worst, "{k} N/m: force error {e}");
+        assert_eq!(metric(&r, "fault_ticks"), 0.0);
     }
+    // Under the supervisor (the default): at 200 kN/m the peak stays below its contact-force
+    // fault (10 × the reference); at 1 MN/m the impact exceeds it, the supervisor latches a
+    // `contact_force` fault and the run is flagged `faulted` (safe torque from then on).
+    let r = run(ScenarioOptions {
+        stiffness: 200_000.0,
+        ..ScenarioOptions::default()
+    });
+    println!(
+        "{} faults {:?}",
+        line("stiffness 200000, supervised", &r),
+        r.supervisor_faults
+    );
+    assert!(r.supervisor_faults.is_empty() && !r.flags["faulted"]);
+    let r = run(ScenarioOptions {
+        stiffness: 1_000_000.0,
+        ..ScenarioOptions::default()
+    });
+    println!(
+        "{} faults {:?}",
+        line("stiffness 1000000, supervised", &r),
+        r.supervisor_faults
+    );
+    assert!(!diverged(&r));
+    assert_eq!(r.supervisor_faults.len(), 1);
+    assert_eq!(r.supervisor_faults[0].kind, "contact_force");
+    assert!(r.flags["faulted"] && metric(&r, "fault_ticks") > 0.0);
 }
 
 /// Issue 12, item 1: the RFOB with a wrong inertia (× 0.8 … × 1.2) and a wrong friction model
@@ -282,15 +312,43 @@ fn period_jitter_20_percent() {
     }
 }
 
+/// The controller alone (no supervisor) rides through dropped ticks. Under the supervisor (the
+/// default) a run of consecutive drops longer than the watchdog's window (`5 Δt`) latches a
+/// `period` fault: at a drop rate of 0.2 that happens (four drops in a row has probability
+/// 0.2⁴ per tick), at 0.01 it does not.
 #[test]
 fn dropped_ticks() {
     for p in [0.01, 0.05, 0.2] {
         let r = run(ScenarioOptions {
             drop_rate: p,
+            supervisor: Supervision::Off,
             ..ScenarioOptions::default()
         });
         assert_bounded(&format!("drop rate {p}"), &r);
     }
+    let calm = run(ScenarioOptions {
+        drop_rate: 0.01,
+        ..ScenarioOptions::default()
+    });
+    assert!(
+        calm.supervisor_faults.is_empty(),
+        "{:?}",
+        calm.supervisor_faults
+    );
+    let stale = run(ScenarioOptions {
+        drop_rate: 0.2,
+        ..ScenarioOptions::default()
+    });
+    assert_eq!(stale.supervisor_faults.len(), 1);
+    assert_eq!(stale.supervisor_faults[0].kind, "period");
+    // `fault_ticks` counts the ticks on which `step` returned an error: under the supervisor,
+    // every tick from the latch to the end of the run (docs/metrics.md).
+    assert_eq!(metric(&calm, "fault_ticks"), 0.0);
+    assert!(!calm.flags["faulted"]);
+    let t_latch = stale.supervisor_faults[0].time_s;
+    let after = stale.time.iter().filter(|&&t| t >= t_latch).count() as f64;
+    assert_eq!(metric(&stale, "fault_ticks"), after);
+    assert!(after > 0.0 && stale.flags["faulted"]);
 }
 
 /// Actuator saturation and recovery: the continuous (thermal) torque limit, starting 3 cm
