@@ -502,12 +502,18 @@ fn documented_boundaries_hold() {
 fn boundary_sweeps() {
     let row = |label: String, r: &RunRecord| {
         println!(
-            "| {label} | {:.4} | {:.3} | {:.2e} | {:.0} | {} |",
+            "| {label} | {:.4} | {:.3} | {:.2e} | {:.0} | {} | {} |",
             metric(r, "force_rms_error_rel"),
             metric(r, "peak_force_ratio"),
             metric(r, "free_rms_position_error_m"),
             metric(r, "chatter_tv_per_s"),
-            if diverged(r) { "yes" } else { "no" }
+            if diverged(r) { "yes" } else { "no" },
+            r.supervisor_faults
+                .first()
+                .map_or("no".to_string(), |f| format!(
+                    "{} at {:.3} s",
+                    f.kind, f.time_s
+                ))
         )
     };
     println!("\nstiffness sweep (N/m): default gains, then with the stiffness rule");
@@ -564,13 +570,20 @@ fn boundary_sweeps() {
         });
         row(format!("{j}"), &r);
     }
-    println!("\ndrop-rate sweep");
+    println!("\ndrop-rate sweep, bare (--no-supervisor), then under the supervisor");
     for p in [0.01, 0.05, 0.1, 0.2, 0.4, 0.6, 0.8] {
-        let r = run(ScenarioOptions {
-            drop_rate: p,
-            ..ScenarioOptions::default()
-        });
-        row(format!("{p}"), &r);
+        for supervisor in [Supervision::Off, Supervision::ScenarioDefault] {
+            let bare = supervisor == Supervision::Off;
+            let r = run(ScenarioOptions {
+                drop_rate: p,
+                supervisor,
+                ..ScenarioOptions::default()
+            });
+            row(
+                format!("{p} {}", if bare { "bare" } else { "supervised" }),
+                &r,
+            );
+        }
     }
     println!("\nstiffness 50 kN/m with delay (default gains, stiffness rule)");
     for d in [0, 1, 2] {
