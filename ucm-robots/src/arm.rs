@@ -15,8 +15,8 @@
 use ucm_core::nalgebra::DMatrix;
 use ucm_core::{Kinematics, SafetyLimits, Umc, UmcParams};
 use ucm_kinematics::{
-    Axes, Axis, ChainDynamics, Frame, ModelInertia, ModelTorque, Pose6, SerialChain, TaskScratch,
-    UrdfModel,
+    Axes, Axis, ChainDynamics, DynamicsData, Frame, ModelInertia, ModelTorque, Pose6, SerialChain,
+    TaskScratch, UrdfModel,
 };
 
 use crate::environment::{ContactParams, Obstacle, Shape};
@@ -552,6 +552,8 @@ struct ArmScratch {
     jv: DMatrix<f64>,
     friction: Vec<f64>,
     applied: Vec<f64>,
+    /// The buffers of the plant's RNEA and CRBA.
+    dynamics: DynamicsData,
 }
 
 /// A URDF arm as a [`Plant`]: the rigid-body dynamics of the URDF (`ChainDynamics`: RNEA +
@@ -592,19 +594,21 @@ impl ArmPlant {
             });
         }
         let z = || vec![0.0; n];
+        let dynamics = robot.dynamics()?;
         Ok(Self {
-            dynamics: robot.dynamics()?,
-            chain: robot.chain.clone(),
-            obstacles,
-            friction: true,
-            q: q0.to_vec(),
-            qd: z(),
             scratch: ArmScratch {
                 jac6: DMatrix::zeros(6, n),
                 jv: DMatrix::zeros(3, n),
                 friction: z(),
                 applied: z(),
+                dynamics: dynamics.new_data(),
             },
+            dynamics,
+            chain: robot.chain.clone(),
+            obstacles,
+            friction: true,
+            q: q0.to_vec(),
+            qd: z(),
             q_s: z(),
             qd_s: z(),
             v: [z(), z(), z(), z()],
@@ -632,14 +636,17 @@ impl ArmPlant {
     pub fn energy(&mut self) -> f64 {
         let n = self.q.len();
         let mut a = DMatrix::zeros(n, n);
-        self.dynamics.mass_matrix(&self.q, &mut a);
+        self.dynamics
+            .mass_matrix(&mut self.scratch.dynamics, &self.q, &mut a);
         let mut kin = 0.0;
         for r in 0..n {
             for c in 0..n {
                 kin += 0.5 * self.qd[r] * a[(r, c)] * self.qd[c];
             }
         }
-        let com = self.dynamics.center_of_mass(&self.q);
+        let com = self
+            .dynamics
+            .center_of_mass(&mut self.scratch.dynamics, &self.q);
         kin - self.dynamics.moving_mass() * self.dynamics.gravity().dot(&com)
     }
 
@@ -706,7 +713,15 @@ impl ArmPlant {
             *a = t - f;
         }
         dynamics
-            .forward_dynamics_with_contact(q, qd, &sc.applied, &sc.jv, &c.f_e, qdd)
+            .forward_dynamics_with_contact(
+                &mut sc.dynamics,
+                q,
+                qd,
+                &sc.applied,
+                &sc.jv,
+                &c.f_e,
+                qdd,
+            )
             .map_err(|_| PlantFault)
     }
 }
