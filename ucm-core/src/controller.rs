@@ -6,7 +6,7 @@ use alloc::vec::Vec;
 use nalgebra::DMatrix;
 
 use crate::error::{InputField, ParamError, TickError};
-use crate::linalg::{cholesky_in_place, mat_vec};
+use crate::linalg::{cholesky_in_place, cholesky_solve_in_place, mat_vec};
 use crate::params::{Discretization, ForceSource, TaskAlpha, UmcParams, VelocitySource};
 use crate::plugin::{Kinematics, KinematicsDims, NominalInertia, TorqueModel};
 use crate::stages::{self, InertiaFactor};
@@ -189,6 +189,26 @@ pub struct UmcState<K: Kinematics, I: NominalInertia, M: TorqueModel> {
     offset: Vec<f64>,
     /// Its rate.
     delta_dot: Vec<f64>,
+    /// `α^q = Jᵀ diag(α^x) J + λ²I`, factored ([`TaskAlpha::PaperLiteral`]; n × n).
+    alpha_q: DMatrix<f64>,
+    /// The observers' estimates before this tick, restored after a numerical fault.
+    t_dis_hold: Vec<f64>,
+    t_ext_hold: Vec<f64>,
+    sigma_hold: Vec<f64>,
+    /// The torque applied before this tick, restored after a numerical fault (the safe
+    /// torque is rate-limited against it).
+    torque_hold: Vec<f64>,
+    /// Stiffness scheduling, per task axis: the position as the integral of ẋ, its and the
+    /// force's low-passes (the high-pass reference), the averaged products `F̃x̃` and `x̃²`,
+    /// the estimate `K̂_e`, and the low-passed task velocity (the virtual damping acts on `ẋ`
+    /// minus it).
+    x_int: Vec<f64>,
+    x_lp: Vec<f64>,
+    f_lp: Vec<f64>,
+    fx_avg: Vec<f64>,
+    xx_avg: Vec<f64>,
+    k_hat: Vec<f64>,
+    xd_lp: Vec<f64>,
 }
 
 impl<K: Kinematics, I: NominalInertia, M: TorqueModel> UmcState<K, I, M> {
@@ -203,9 +223,13 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> UmcState<K, I, M> {
             &mut self.sigma_dis_hat,
             &mut self.u_prev,
             &mut self.known_prev,
+            &mut self.fx_avg,
+            &mut self.xx_avg,
         ] {
             v.fill(0.0);
         }
+        // K̂_e back to the nominal stiffness: `xx_avg = 0` makes the next tick use `K_en`.
+        self.k_hat.fill(0.0);
     }
 
     /// Tells the state which torque was applied last tick (when something after the
@@ -372,6 +396,18 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             t_dis_hat: vec![0.0; n],
             offset: vec![0.0; m],
             delta_dot: vec![0.0; m],
+            alpha_q: DMatrix::zeros(n, n),
+            t_dis_hold: vec![0.0; n],
+            t_ext_hold: vec![0.0; n],
+            sigma_hold: vec![0.0; sig_len],
+            torque_hold: vec![0.0; n],
+            x_int: vec![0.0; m],
+            x_lp: vec![0.0; m],
+            f_lp: vec![0.0; m],
+            fx_avg: vec![0.0; m],
+            xx_avg: vec![0.0; m],
+            k_hat: self.params.stiffness.nominal.clone(),
+            xd_lp: vec![0.0; m],
         }
     }
 
@@ -433,12 +469,47 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             self.safe_torque(state, input.q, input.qd, out);
             return Err(e);
         }
+        state.t_dis_hold.copy_from_slice(&state.t_dis_hat);
+        state.t_ext_hold.copy_from_slice(&state.t_ext_hat);
+        state.sigma_hold.copy_from_slice(&state.sigma_dis_hat);
+        state.torque_hold.copy_from_slice(&state.torque_prev);
         match self.tick(state, input, out) {
             Ok(()) => {
                 if out.torque.iter().all(|t| t.is_finite()) {
                     Ok(())
                 } else {
-                    state.reset();
+                    // Hold the estimates of the last good tick, as after any other fault:
+                    // the overflow came from this tick's inputs, not from the estimates.
+                    let st = &mut *state;
+                    st.t_dis_hat.copy_from_slice(&st.t_dis_hold);
+                    st.t_ext_hat.copy_from_slice(&st.t_ext_hold);
+                    st.sigma_dis_hat.copy_from_slice(&st.sigma_hold);
+                    st.torque_prev.copy_from_slice(&st.torque_hold);
+                    st.synced = false;
+                    for i in 0..st.k_hat.len() {
+                        let vals = [
+                            st.x_int[i],
+                            st.x_lp[i],
+                            st.f_lp[i],
+                            st.fx_avg[i],
+                            st.xx_avg[i],
+                            st.k_hat[i],
+                            st.xd_lp[i],
+                        ];
+                        if !vals.iter().all(|v| v.is_finite()) {
+                            for v in [
+                                &mut st.x_int,
+                                &mut st.x_lp,
+                                &mut st.f_lp,
+                                &mut st.fx_avg,
+                                &mut st.xx_avg,
+                                &mut st.k_hat,
+                                &mut st.xd_lp,
+                            ] {
+                                v[i] = 0.0;
+                            }
+                        }
+                    }
                     self.safe_torque(state, input.q, input.qd, out);
                     Err(TickError::Numerical)
                 }
@@ -697,10 +768,14 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                         input.qd,
                         &mut st.model_buf,
                     );
+                // The RFOB removes the fraction β of A_n q̈ (UmcParams::rfob_inertia_fraction).
+                for i in 0..st.tmp_n2.len() {
+                    st.tmp_n2[i] = p.rfob_inertia_fraction * st.tmp_n[i];
+                }
                 stages::reaction_observer(
                     st.a_rfob,
                     &st.torque_ref,
-                    &st.tmp_n,
+                    &st.tmp_n2,
                     model.then_some(&st.model_buf[..]),
                     &mut st.t_ext_hat,
                 );
@@ -727,11 +802,14 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             &st.delta_dot,
             out,
         );
+        if p.stiffness.enabled && p.task_alpha == TaskAlpha::Consistent {
+            self.stiffness_schedule(st, input, advance, dt, out);
+        }
         stages::transpose_map(&st.jac, &out.sigma_x, &mut out.sigma_q);
 
         // σ-observer (21) and law (22), then the joint acceleration q̈_des.
         match p.task_alpha {
-            TaskAlpha::PaperLiteral => self.sigma_per_joint(st, advance, dt, out),
+            TaskAlpha::PaperLiteral => self.sigma_per_joint(st, advance, dt, out)?,
             TaskAlpha::Consistent => {
                 self.sigma_per_task_axis(st, input, advance, dt, out);
                 // q̈_des = J# ẍ_des + N q̈_0, J# = A⁻¹Jᵀ(J A⁻¹ Jᵀ + λ²I)⁻¹.
@@ -790,6 +868,10 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             st.posture.copy_from_slice(input.q);
         }
         for i in 0..self.dims.task {
+            st.x_int[i] = 0.0;
+            st.x_lp[i] = 0.0;
+            st.f_lp[i] = 0.0;
+            st.xd_lp[i] = out.xd[i];
             st.offset[i] = if p.soft_start_speed[i].is_finite() {
                 out.e[i]
             } else {
@@ -799,47 +881,110 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         }
     }
 
-    /// [`TaskAlpha::PaperLiteral`]: (21)-(22) on σ^q with α^q = ᾱ I, per joint.
+    /// Contact-stiffness scheduling ([`crate::StiffnessScheduling`]): `K̂_e` from the
+    /// high-passed position and force while an axis presses, then on a force-mode axis with
+    /// `K̂_e > K_en` the loop gain `α K̂_e / K_en` and the virtual damping
+    /// `D_v = D_en (K̂_e / K_en − 1)` on the high-passed velocity in σ.
+    fn stiffness_schedule(
+        &self,
+        st: &mut UmcState<K, I, M>,
+        input: &TickInput<'_>,
+        advance: bool,
+        dt: f64,
+        out: &mut TickOutput,
+    ) {
+        let p = &self.params;
+        let ae = libm::exp(-p.stiffness.estimate_bandwidth * dt);
+        let ah = libm::exp(-p.stiffness.damping_highpass * dt);
+        for i in 0..self.dims.task {
+            let k_en = p.stiffness.nominal[i];
+            if st.k_hat[i] < k_en {
+                st.k_hat[i] = k_en;
+            }
+            // The position along the axis as the integral of ẋ (only its changes matter;
+            // this works in any task tangent space).
+            st.x_int[i] += out.xd[i] * dt;
+            let xt = st.x_int[i] - st.x_lp[i];
+            let ft = out.force[i] - st.f_lp[i];
+            st.x_lp[i] = ae * st.x_lp[i] + (1.0 - ae) * st.x_int[i];
+            st.f_lp[i] = ae * st.f_lp[i] + (1.0 - ae) * out.force[i];
+            let pressing = match out.mode[i] {
+                AxisMode::ForcePositive => out.force[i] > 0.25 * input.f_pos[i],
+                AxisMode::ForceNegative => out.force[i] < 0.25 * input.f_neg[i],
+                AxisMode::Position => false,
+            };
+            if advance && pressing {
+                st.fx_avg[i] = ae * st.fx_avg[i] + (1.0 - ae) * ft * xt;
+                st.xx_avg[i] = ae * st.xx_avg[i] + (1.0 - ae) * xt * xt;
+                if st.xx_avg[i] > STIFFNESS_MIN_EXCITATION {
+                    st.k_hat[i] =
+                        (st.fx_avg[i] / st.xx_avg[i]).clamp(k_en, k_en * p.stiffness.max_ratio);
+                }
+            }
+            let hp = out.xd[i] - st.xd_lp[i];
+            st.xd_lp[i] = ah * st.xd_lp[i] + (1.0 - ah) * out.xd[i];
+            let inv_f = st.k_hat[i] / k_en;
+            if out.mode[i].is_force() && inv_f > 1.0 {
+                out.alpha[i] *= inv_f;
+                out.sigma_x[i] += p.rho[i] * p.d_en[i] * (inv_f - 1.0) * hp;
+            }
+        }
+    }
+
+    /// [`TaskAlpha::PaperLiteral`]: (21)-(22) on σ^q per joint, with the configuration-space
+    /// loop gain α^q = Jᵀ diag(α^x) J (the loop gain from q̈ to σ̇^q = Jᵀσ̇^x; with α^q = ᾱ I
+    /// the σ-observer absorbs a gain error of 1/λ(JᵀJ) ≈ 45 on the pantograph and the loop
+    /// diverged in contact, docs/simulation.md, "The paper's algorithm").
     fn sigma_per_joint(
         &self,
         st: &mut UmcState<K, I, M>,
         advance: bool,
         dt: f64,
         out: &mut TickOutput,
-    ) {
+    ) -> Result<(), TickError> {
         let p = &self.params;
+        let (n, m) = (self.dims.dof, self.dims.task);
         let any_sat = out.mode.iter().any(|m| m.is_force());
         let alpha = if any_sat { literal_alpha_sat(p) } else { 1.0 };
         st.alpha_sigma.fill(alpha);
-        let poles = if any_sat {
-            &st.a_sigma_sat
-        } else {
-            &st.a_sigma_free
-        };
-        if advance {
-            stages::sigma_observer(
-                poles,
-                &st.alpha_sigma,
-                &st.u_prev,
-                None,
-                &out.sigma_q,
-                &st.sigma_prev,
-                dt,
-                &mut st.sigma_dis_hat,
-            );
+        let lambda2 = p.singularity_damping * p.singularity_damping;
+        for r in 0..n {
+            for c in 0..n {
+                let mut v = 0.0;
+                for k in 0..m {
+                    v += st.jac[(k, r)] * out.alpha[k] * st.jac[(k, c)];
+                }
+                st.alpha_q[(r, c)] = v + if r == c { lambda2 } else { 0.0 };
+            }
         }
-        stages::control_law(
-            p.law,
-            &p.k,
-            &out.sigma_q,
-            &st.alpha_sigma,
-            None,
-            &st.sigma_dis_hat,
-            &mut out.qdd_des,
-        );
+        if !cholesky_in_place(&mut st.alpha_q) {
+            return Err(TickError::Kinematics(
+                crate::plugin::KinematicsFault::Singular,
+            ));
+        }
+        for i in 0..n {
+            st.tmp_n[i] = (out.sigma_q[i] - st.sigma_prev[i]) / dt;
+            st.tmp_n2[i] = stages::psi(p.law, p.k[i], out.sigma_q[i]);
+        }
+        cholesky_solve_in_place(&st.alpha_q, &mut st.tmp_n);
+        cholesky_solve_in_place(&st.alpha_q, &mut st.tmp_n2);
+        for i in 0..n {
+            if advance {
+                let a = if any_sat {
+                    st.a_sigma_sat[i]
+                } else {
+                    st.a_sigma_free[i]
+                };
+                let d = st.u_prev[i] - st.tmp_n[i];
+                st.sigma_dis_hat[i] = a * st.sigma_dis_hat[i] + (1.0 - a) * d;
+            }
+            // (22): q̈_des = σ̂_dis − (α^q)⁻¹ Ψ(σ^q), K per joint.
+            out.qdd_des[i] = st.sigma_dis_hat[i] - st.tmp_n2[i];
+        }
         st.sigma_prev.copy_from_slice(&out.sigma_q);
         out.xdd_des.fill(0.0);
         out.speed_limited = false;
+        Ok(())
     }
 
     /// [`TaskAlpha::Consistent`]: (16) fed forward, (21)-(22) per task axis with α^x, the
@@ -950,6 +1095,10 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         out.sigma_dis_hat.copy_from_slice(&st.sigma_dis_hat);
     }
 }
+
+/// `x̃²` (task unit²) the stiffness estimate needs before it is used: (2 µm)², about two encoder
+/// counts of the pantograph at its end effector.
+const STIFFNESS_MIN_EXCITATION: f64 = 4e-12;
 
 /// `ᾱ` of [`TaskAlpha::PaperLiteral`] while some axis is saturated: the largest `ρ_i D_en,i`.
 fn literal_alpha_sat(p: &UmcParams) -> f64 {

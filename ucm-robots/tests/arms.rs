@@ -30,6 +30,22 @@ fn run(s: ArmScenario) -> ucm_robots::record::RunRecord {
     );
     assert!(m["settle_time_s"].is_finite() && m["settle_time_s"] < 0.5);
     assert!(m["force_rms_error_rel_contact"].is_finite());
+    // The approach and fault metrics hold for the arms as well (one metrics function).
+    println!(
+        "{}: time to 1 mm {:.4} s, approach peak speed {:.4} m/s, free RMS (all) {:.3e} m, fault ticks {}",
+        s.name,
+        m["time_to_1mm_s"],
+        m["approach_peak_speed_m_s"],
+        m["free_rms_position_error_all_m"],
+        m["fault_ticks"]
+    );
+    assert_eq!(m["fault_ticks"], 0.0);
+    assert!(!rec.flags["faulted"]);
+    assert!(m["time_to_1mm_s"].is_finite() && m["time_to_1mm_s"] < 0.5);
+    assert!(m["approach_peak_speed_m_s"].is_finite() && m["approach_peak_speed_m_s"] > 0.0);
+    assert!(
+        m["free_rms_position_error_all_m"].is_finite() && m["free_rms_position_error_all_m"] < 1e-2
+    );
     rec
 }
 
