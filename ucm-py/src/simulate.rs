@@ -307,7 +307,7 @@ fn arm_scenario(mut s: ArmScenario, a: &Opts) -> Result<ArmScenario, String> {
 
 /// Runs a scenario of `ucm simulate` and returns what `ucm simulate SCENARIO --json` prints,
 /// as a dict: `scenario`, `controller`, `force_source`, and `metrics` (the metrics of
-/// docs/metrics.md, None where undefined, and flags such as `diverged` as bools).
+/// docs/metrics.md, None where undefined, "never" for a settle time never reached, and flags such as `diverged` as bools).
 ///
 /// `scenario`: exp1, exp2, exp3 (the paper's pantograph experiments), planar2_wall,
 /// panda_table, ur5_wall. Keyword options are those of the CLI with `_` for `-`:
@@ -356,6 +356,9 @@ pub fn simulate<'py>(
     for (k, v) in &rec.metrics {
         if v.is_finite() {
             metrics.set_item(k, *v)?;
+        } else if *v == f64::INFINITY {
+            // A settle time that is never reached: "never", as in the CLI's JSON.
+            metrics.set_item(k, "never")?;
         } else {
             metrics.set_item(k, py.None())?;
         }

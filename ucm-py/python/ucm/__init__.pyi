@@ -149,7 +149,7 @@ class Controller:
 def simulate(scenario: str, **options: Any) -> dict[str, Any]:
     """Run a scenario of ``ucm simulate`` (exp1, exp2, exp3, planar2_wall, panda_table,
     ur5_wall) and return its ``--json`` object: ``scenario``, ``controller``,
-    ``force_source``, ``metrics`` (None where undefined). Options: the CLI's, ``_`` for ``-``
+    ``force_source``, ``metrics`` (None where undefined, "never" for a settle time never reached). Options: the CLI's, ``_`` for ``-``
     (force_source, initial_offset, inertia_scale, stiffness, nominal_stiffness, damping,
     delay_ticks, jitter, drop_rate, encoder_lines, ft_noise, torque_limit, duration, seed,
     table1; the arm scenarios take seed and ft_noise only). Extras: another robot on an arm
