@@ -11,6 +11,8 @@
 pub mod chain;
 pub mod dynamics;
 pub mod error;
+pub mod gains;
+pub mod ik;
 pub mod math;
 pub mod model;
 pub mod pantograph;
@@ -19,6 +21,8 @@ pub mod task;
 pub use chain::SerialChain;
 pub use dynamics::{ChainDynamics, DynamicsOptions, ModelInertia, ModelTorque, OffChainBodies};
 pub use error::{DynamicsFault, Element, IkError, ModelError};
+pub use gains::{ChainGains, ForChain, GainError, GainWarning, for_chain};
+pub use ik::{ChainIkError, IkOptions};
 pub use math::{Frame, frame_from_xyz_rpy};
 pub use model::{
     Inertial, Joint, JointDynamics, JointKind, JointLimits, Link, MAX_JOINTS, MAX_LINKS,

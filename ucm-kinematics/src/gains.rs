@@ -1,0 +1,296 @@
+//! Controller gains from a URDF alone: [`for_chain`] (also callable as
+//! `UmcParams::for_chain` through the [`ForChain`] extension trait).
+//!
+//! # The rule
+//!
+//! Three inputs, nothing tuned per robot:
+//!
+//! 1. **The control rate** `1/Δt` sets every bandwidth as a fixed fraction of it, so that each
+//!    gain × period product sits well inside its discrete-time stability limit
+//!    ([`UmcParams::validate`]):
+//!
+//!    | gain | rule | at 1 kHz | limit |
+//!    |---|---|---|---|
+//!    | DOB `g_d`, σ-observer `g_σ` (3), (21) | `min(0.6/Δt, 2500)` rad/s | 600 | `gΔt < π` |
+//!    | `K` of (24) | `min(0.4/Δt, 5000)` 1/s, then capped by 3. | 400 | `KΔt < 2` |
+//!    | `C^x` of (27) | `K/20` 1/s | 20 | |
+//!    | anti-windup governor | `0.2/Δt` rad/s | 200 | `g_vΔt < 2` |
+//!
+//!    At 1 kHz these are the gains the shipped arm scenarios were tuned with; at the paper's
+//!    5 kHz the observers get Table 1's 2500 rad/s.
+//! 2. **The effort limits**: the torque limit of joint `j` is its URDF `<limit effort>`. A joint
+//!    whose effort is missing, zero or not finite gets no limit (`+∞`) and a
+//!    [`GainWarning::NoEffortLimit`].
+//! 3. **The task-space inertia** at `q0`, $\Lambda(q_0) = (J A_n^{-1} J^T)^{-1}$ over the
+//!    task's rows of the Jacobian. With the inertia-weighted pseudo-inverse the controller
+//!    uses ([`ucm_core::TaskAlpha::Consistent`]), a task acceleration $\ddot x$ costs the joint
+//!    torques $\tau = J^T \Lambda \ddot x$ (gravity aside, which the torque model
+//!    compensates). Axis `i` can therefore be accelerated by at most
+//!
+//!    $$a_i = \min_j \frac{\tau_{max,j}}{|(J^T \Lambda)_{ji}|}$$
+//!
+//!    before some joint saturates. The convergence law commands about $K_i |\sigma_i|$, and the
+//!    anti-windup keeps $|\sigma_i|$ near the saturated-axis speed limit $v_{max}$ (0.25 m/s
+//!    or rad/s), so the rule caps $K_i \le a_i / (2 v_{max})$: half the capacity is left for
+//!    the reference's own acceleration and the disturbance estimate. `C^x_i` follows `K_i`.
+//!
+//! The contact side is fixed, not derived: `ρ D_en = 1` (α = 1 in both modes, (15)) with
+//! `D_en` = [`DEFAULT_ENVIRONMENT_DAMPING`] (100 N·s/m, the table of `ucm simulate table`),
+//! and the stiffness rule of `ucm_robots::tuning` is applied on top by callers that know the
+//! nominal stiffness. Everything else keeps the [`UmcParams::new`] defaults.
+//!
+//! `q0` must be well conditioned: if $J A_n^{-1} J^T$ is not positive definite (the task is
+//! singular at `q0`, or has more rows than the chain has joints) the rule refuses
+//! ([`GainError::Singular`]).
+
+use nalgebra::DMatrix;
+use ucm_core::UmcParams;
+
+use crate::chain::SerialChain;
+use crate::dynamics::ChainDynamics;
+use crate::task::Axis;
+
+/// `D_en` of the rule, N·s/m (the default damping of the `ucm simulate table` surface).
+pub const DEFAULT_ENVIRONMENT_DAMPING: f64 = 100.0;
+/// The saturated-axis speed limit the rule assumes (the [`UmcParams::new`] default), m/s or
+/// rad/s.
+pub const RULE_SPEED_LIMIT: f64 = 0.25;
+
+/// Something the rule did that the user should know.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum GainWarning {
+    /// The URDF gives joint `joint` no usable `<limit effort>`: no torque limit is applied.
+    NoEffortLimit {
+        /// Joint name.
+        joint: String,
+        /// The value found (`+∞` when absent, or 0).
+        effort: f64,
+    },
+    /// `K` on task axis `axis` was lowered from the rate rule's value to respect the
+    /// acceleration capacity.
+    GainCappedByEffort {
+        /// Task axis.
+        axis: Axis,
+        /// The rate rule's `K`, 1/s.
+        from: f64,
+        /// The value used, 1/s.
+        to: f64,
+    },
+}
+
+impl core::fmt::Display for GainWarning {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::NoEffortLimit { joint, effort } => write!(
+                f,
+                "joint '{joint}': no usable <limit effort> (found {effort}); no torque limit applied"
+            ),
+            Self::GainCappedByEffort { axis, from, to } => write!(
+                f,
+                "task axis {axis:?}: K lowered from {from} to {to} 1/s by the effort limits"
+            ),
+        }
+    }
+}
+
+/// Why the rule refused.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum GainError {
+    /// `q0` has the wrong length.
+    #[error("q0 has length {got}, the chain has {expected} joints")]
+    WrongLength {
+        /// The chain's DOF.
+        expected: usize,
+        /// `q0.len()`.
+        got: usize,
+    },
+    /// `q0[index]` is not finite.
+    #[error("q0[{index}] = {value} is not finite")]
+    NotFinite {
+        /// Joint index.
+        index: usize,
+        /// The value.
+        value: f64,
+    },
+    /// `dt` is not finite and positive.
+    #[error("dt = {0} s must be finite and positive")]
+    BadPeriod(f64),
+    /// No task axes, or an axis given twice.
+    #[error("the task axes must be non-empty and distinct")]
+    BadAxes,
+    /// `J A_n⁻¹ Jᵀ` is not positive definite at `q0` (singular configuration, or more task
+    /// rows than joints).
+    #[error("the task is singular at q0 (J A⁻¹ Jᵀ not positive definite); choose another q0")]
+    Singular,
+    /// The chain and the dynamics do not have the same DOF.
+    #[error("the dynamics have {dynamics} joints, the chain {chain}")]
+    Mismatch {
+        /// `dynamics.dof()`.
+        dynamics: usize,
+        /// `chain.dof()`.
+        chain: usize,
+    },
+}
+
+/// What [`for_chain`] derived, for reports and logs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChainGains {
+    /// The parameters (sized `n` joints, `m` = number of task axes).
+    pub params: UmcParams,
+    /// Diagonal of `Λ(q0)`, kg (kg·m² on rotation axes).
+    pub task_inertia: Vec<f64>,
+    /// Acceleration capacity `a_i` per task axis, m/s² (rad/s²); `+∞` without effort limits.
+    pub acceleration_capacity: Vec<f64>,
+    /// Warnings (missing effort limits, capped gains).
+    pub warnings: Vec<GainWarning>,
+}
+
+/// The gain rule of the module docs for `chain` (with its tool frame) at `q0`, control period
+/// `dt` (s), on the task rows `axes` (e.g. `[X, Y, Z]` for a position task, all six for a
+/// pose task).
+pub fn for_chain(
+    dynamics: &ChainDynamics,
+    chain: &SerialChain,
+    q0: &[f64],
+    dt: f64,
+    axes: &[Axis],
+) -> Result<ChainGains, GainError> {
+    let n = chain.dof();
+    if dynamics.dof() != n {
+        return Err(GainError::Mismatch {
+            dynamics: dynamics.dof(),
+            chain: n,
+        });
+    }
+    if q0.len() != n {
+        return Err(GainError::WrongLength {
+            expected: n,
+            got: q0.len(),
+        });
+    }
+    if let Some((index, &value)) = q0.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(GainError::NotFinite { index, value });
+    }
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(GainError::BadPeriod(dt));
+    }
+    let m = axes.len();
+    let distinct = axes
+        .iter()
+        .enumerate()
+        .all(|(i, a)| !axes[..i].contains(a));
+    if m == 0 || !distinct {
+        return Err(GainError::BadAxes);
+    }
+    if m > n {
+        return Err(GainError::Singular);
+    }
+
+    let mut warnings = Vec::new();
+    let mut tau_max = vec![f64::INFINITY; n];
+    for (j, lim) in chain.limits().iter().enumerate() {
+        if lim.effort.is_finite() && lim.effort > 0.0 {
+            tau_max[j] = lim.effort;
+        } else {
+            warnings.push(GainWarning::NoEffortLimit {
+                joint: chain.joint_names()[j].clone(),
+                effort: lim.effort,
+            });
+        }
+    }
+
+    // Λ(q0) = (J A⁻¹ Jᵀ)⁻¹ on the task rows.
+    let mut dyn_ = dynamics.clone();
+    let mut a = DMatrix::zeros(n, n);
+    dyn_.mass_matrix(q0, &mut a);
+    let (_, j6) = chain.forward_alloc(q0);
+    let mut jt = DMatrix::zeros(m, n);
+    for (r, ax) in axes.iter().enumerate() {
+        jt.set_row(r, &j6.row(ax.row()));
+    }
+    let a_chol = a.cholesky().ok_or(GainError::Singular)?;
+    let ainv_jt = a_chol.solve(&jt.transpose());
+    let inv_lambda = &jt * &ainv_jt;
+    let lambda = inv_lambda
+        .cholesky()
+        .ok_or(GainError::Singular)?
+        .inverse();
+    if lambda.iter().any(|v| !v.is_finite()) {
+        return Err(GainError::Singular);
+    }
+    // Torques per unit task acceleration: Jᵀ Λ (n × m).
+    let per_acc = jt.transpose() * &lambda;
+    let capacity: Vec<f64> = (0..m)
+        .map(|i| {
+            (0..n)
+                .map(|j| {
+                    let c = per_acc[(j, i)].abs();
+                    if c > 0.0 {
+                        tau_max[j] / c
+                    } else {
+                        f64::INFINITY
+                    }
+                })
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect();
+
+    let mut p = UmcParams::new(n, m);
+    p.dt = dt;
+    let g = (0.6 / dt).min(2500.0);
+    let k_rate = (0.4 / dt).min(5000.0);
+    p.dob_bandwidth = vec![g; n];
+    p.sigma_bandwidth = vec![g; m];
+    p.anti_windup.governor_bandwidth = 0.2 / dt;
+    p.anti_windup.saturated_speed_limit = vec![RULE_SPEED_LIMIT; m];
+    p.d_en = vec![DEFAULT_ENVIRONMENT_DAMPING; m];
+    p.rho = vec![1.0 / DEFAULT_ENVIRONMENT_DAMPING; m];
+    p.torque_limit = tau_max;
+    for i in 0..m {
+        let cap = capacity[i] / (2.0 * RULE_SPEED_LIMIT);
+        let k = k_rate.min(cap);
+        if k < k_rate {
+            warnings.push(GainWarning::GainCappedByEffort {
+                axis: axes[i],
+                from: k_rate,
+                to: k,
+            });
+        }
+        p.k[i] = k;
+        p.c[i] = k / 20.0;
+    }
+    p.soft_start_bandwidth = p.soft_start_bandwidth.min(0.2 / dt);
+    Ok(ChainGains {
+        params: p,
+        task_inertia: (0..m).map(|i| lambda[(i, i)]).collect(),
+        acceleration_capacity: capacity,
+        warnings,
+    })
+}
+
+/// `UmcParams::for_chain(..)`: [`for_chain`] as an associated function of
+/// [`UmcParams`] (bring the trait into scope, e.g. with `use ucm::prelude::*`).
+pub trait ForChain: Sized {
+    /// See [`for_chain`].
+    fn for_chain(
+        dynamics: &ChainDynamics,
+        chain: &SerialChain,
+        q0: &[f64],
+        dt: f64,
+        axes: &[Axis],
+    ) -> Result<ChainGains, GainError>;
+}
+
+impl ForChain for UmcParams {
+    fn for_chain(
+        dynamics: &ChainDynamics,
+        chain: &SerialChain,
+        q0: &[f64],
+        dt: f64,
+        axes: &[Axis],
+    ) -> Result<ChainGains, GainError> {
+        for_chain(dynamics, chain, q0, dt, axes)
+    }
+}
