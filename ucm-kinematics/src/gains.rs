@@ -13,7 +13,7 @@
 //!    |---|---|---|---|
 //!    | DOB `g_d`, σ-observer `g_σ` (3), (21) | `min(0.6/Δt, 2500)` rad/s | 600 | `gΔt < π` |
 //!    | `K` of (24) | `min(0.4/Δt, 5000)` 1/s, then capped by 3. | 400 | `KΔt < 2` |
-//!    | `C^x` of (27) | `K/20` 1/s | 20 | |
+//!    | `C^x` of (27) | `min(0.02/Δt, K/2)` 1/s (`K` after the cap of 3.) | 20 | |
 //!    | anti-windup governor | `0.2/Δt` rad/s | 200 | `g_vΔt < 2` |
 //!
 //!    At 1 kHz these are the gains the shipped arm scenarios were tuned with; at the paper's
@@ -32,7 +32,11 @@
 //!    before some joint saturates. The convergence law commands about $K_i |\sigma_i|$, and the
 //!    anti-windup keeps $|\sigma_i|$ near the saturated-axis speed limit $v_{max}$ (0.25 m/s
 //!    or rad/s), so the rule caps $K_i \le a_i / (2 v_{max})$: half the capacity is left for
-//!    the reference's own acceleration and the disturbance estimate. `C^x_i` follows `K_i`.
+//!    the reference's own acceleration and the disturbance estimate. `C^x_i` keeps its rate
+//!    value unless that would exceed `K_i/2` (the error dynamics `ė + Ce` must stay slower
+//!    than the convergence of σ). Measured on the shipped arms (`ucm-robots/tests/gain_rule.rs`):
+//!    letting `C` follow `K/20` instead lowers the position bandwidth with the cap and misses
+//!    the 1 mm free-motion bound on the Panda (3.3 mm) and the UR5 (3.0 mm).
 //!
 //! The contact side is fixed, not derived: `ρ D_en = 1` (α = 1 in both modes, (15)) with
 //! `D_en` = [`DEFAULT_ENVIRONMENT_DAMPING`] (100 N·s/m, the table of `ucm simulate table`),
@@ -259,7 +263,7 @@ pub fn for_chain(
             });
         }
         p.k[i] = k;
-        p.c[i] = k / 20.0;
+        p.c[i] = (k_rate / 20.0).min(k / 2.0);
     }
     p.soft_start_bandwidth = p.soft_start_bandwidth.min(0.2 / dt);
     Ok(ChainGains {

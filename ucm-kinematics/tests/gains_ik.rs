@@ -36,7 +36,7 @@ fn panda_gains_follow_the_rule_at_1khz_and_5khz() {
     assert!(p.dob_bandwidth.iter().all(|&x| (x - 600.0).abs() < 1e-9));
     for i in 0..6 {
         assert!(p.k[i] > 0.0 && p.k[i] <= 400.0 + 1e-9, "k = {:?}", p.k);
-        assert!((p.c[i] - p.k[i] / 20.0).abs() < 1e-12);
+        assert!((p.c[i] - f64::min(20.0, p.k[i] / 2.0)).abs() < 1e-12);
         assert!((p.rho[i] * p.d_en[i] - 1.0).abs() < 1e-12);
         assert!(g.task_inertia[i] > 0.0 && g.task_inertia[i].is_finite());
         assert!(g.acceleration_capacity[i] > 0.0);
