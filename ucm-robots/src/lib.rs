@@ -10,6 +10,7 @@
 //! * [`record`]: the shared record of a run;
 //! * [`plot`]: PNG/SVG plots of runs, laid out like the paper's Fig. 5;
 //! * [`output`]: CSV time series, JSON metrics and summary tables;
+//! * [`table`]: the table task of `ucm simulate table` (reference, surface, default `q0`);
 //! * [`baselines`]: impedance, admittance, switching and parallel force/position control for comparison.
 
 pub mod arm;
@@ -24,4 +25,5 @@ pub mod record;
 pub mod scenario;
 pub mod sensors;
 pub mod sim;
+pub mod table;
 pub mod tuning;
