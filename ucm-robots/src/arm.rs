@@ -40,6 +40,9 @@ pub enum ArmError {
     /// The controller parameters were rejected.
     #[error("controller parameters: {0}")]
     Params(#[from] ucm_core::ParamError),
+    /// A run option (or the scenario's duration, period or `q0`) is out of range.
+    #[error("{0}")]
+    Option(#[from] crate::validate::ArmOptionError),
 }
 
 /// Which task the controller runs.
@@ -454,6 +457,7 @@ pub fn run_arm_with(
     opts: &ArmOptions,
     ctrl: &mut dyn crate::sim::TaskController,
 ) -> Result<RunRecord, ArmError> {
+    opts.validate(s)?;
     let model = UrdfModel::from_str(s.urdf)?;
     let mut chain = SerialChain::new(&model, s.base, s.tip)?;
     chain.set_tool(tool_frame(s.tool_z));

@@ -11,6 +11,7 @@
 //! * [`plot`]: PNG/SVG plots of runs, laid out like the paper's Fig. 5;
 //! * [`output`]: CSV time series, JSON metrics and summary tables;
 //! * [`table`]: the table task of `ucm simulate table` (reference, surface, default `q0`);
+//! * [`validate`]: run options checked before anything is allocated;
 //! * [`baselines`]: impedance, admittance, switching and parallel force/position control for comparison.
 
 pub mod arm;
@@ -27,3 +28,4 @@ pub mod sensors;
 pub mod sim;
 pub mod table;
 pub mod tuning;
+pub mod validate;

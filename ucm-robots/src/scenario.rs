@@ -378,6 +378,7 @@ pub fn run_with<C: TaskController>(
     ctrl: &mut C,
     torque_limit: &[f64],
 ) -> Result<RunRecord, SimError> {
+    opts.validate(scenario.duration)?;
     for (field, value, ok) in [
         ("dt", opts.dt, opts.dt > 0.0 && opts.dt.is_finite()),
         ("substeps", opts.substeps as f64, opts.substeps > 0),

@@ -18,7 +18,6 @@ fn rule(s: &ArmScenario) -> UmcParams {
     let axes: &[Axis] = match s.task {
         ArmTask::PlanarXY => &[Axis::X, Axis::Y],
         ArmTask::Pose => &POSE,
-        _ => unreachable!(),
     };
     let g = for_chain(&dynamics, &chain, &s.q0, s.dt, axes).unwrap();
     for w in &g.warnings {

@@ -44,7 +44,7 @@ struct Outcome {
     diverged: bool,
 }
 
-fn run_table(name: &str, urdf: String, base: &str, tip: &str) -> Outcome {
+fn run_table(name: &str, urdf: String, base: &str, tip: &str, rate_limit: f64) -> Outcome {
     let model = UrdfModel::from_str(&urdf).unwrap();
     let chain = SerialChain::new(&model, base, tip).unwrap();
     let dynamics = ChainDynamics::new(&model, &chain).unwrap();
@@ -54,7 +54,9 @@ fn run_table(name: &str, urdf: String, base: &str, tip: &str) -> Outcome {
     for w in &g.warnings {
         println!("{name}: {w}");
     }
-    RULE.with(|r| *r.borrow_mut() = Some(g.params));
+    let mut params = g.params;
+    params.torque_rate_limit = vec![rate_limit; chain.dof()];
+    RULE.with(|r| *r.borrow_mut() = Some(params));
     let leak = |s: String| -> &'static str { Box::leak(s.into_boxed_str()) };
     let s = ArmScenario {
         name: leak(name.to_owned()),
@@ -104,9 +106,20 @@ fn shipped_arms_on_the_table() {
         ("panda", ucm_robots::arm::PANDA_URDF, "panda_link0", "panda_link8"),
         ("ur5", ucm_robots::arm::UR5_URDF, "base_link", "tool0"),
     ] {
-        let o = run_table(name, urdf.to_owned(), base, tip);
+        let o = run_table(name, urdf.to_owned(), base, tip, f64::INFINITY);
         assert_bounds(name, &o);
     }
+}
+
+/// Issue 13, item 8: with libfranka's 1 000 N·m/s per joint as the controller's torque-rate
+/// limit (the observers see the limited torque), the Panda still meets the bounds, and the
+/// commanded torque never changes faster than the limit.
+#[test]
+fn panda_table_with_the_franka_torque_rate_limit() {
+    let urdf = ucm_robots::arm::PANDA_URDF.to_owned();
+    let o = run_table("panda (1000 N·m/s)", urdf, "panda_link0", "panda_link8", 1000.0);
+    assert_bounds("panda (1000 N·m/s)", &o);
+    assert!(o.rate_max <= 1000.0 * (1.0 + 1e-9), "{}", o.rate_max);
 }
 
 /// `$EXAMPLE_ROBOT_DATA_DIR`, or `<purelib>/cmeel.prefix/share/example-robot-data/robots` of
@@ -156,7 +169,7 @@ fn example_robot_data_arms_on_the_table() {
         ("xarm7", "xarm_description/urdf/xarm7.urdf", "link_base", "link7"),
     ] {
         let urdf = std::fs::read_to_string(dir.join(file)).unwrap();
-        let o = run_table(name, urdf, base, tip);
+        let o = run_table(name, urdf, base, tip, f64::INFINITY);
         assert_bounds(name, &o);
     }
 }
