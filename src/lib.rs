@@ -32,8 +32,8 @@ pub use ucm_robots as robots;
 /// ```
 pub mod prelude {
     pub use ucm_core::{
-        AxisMode, ConstantInertia, ForceSource, JointSpace, TickInput, TickOutput, Umc,
-        UmcParams, UmcState, VelocitySource,
+        AxisMode, ConstantInertia, ForceSource, JointSpace, TickInput, TickOutput, Umc, UmcParams,
+        UmcState, VelocitySource,
     };
     pub use ucm_kinematics::{
         Axis, ChainDynamics, ChainGains, ForChain, Frame, IkOptions, ModelInertia, ModelTorque,

@@ -11,6 +11,7 @@ mod identify;
 mod inspect;
 mod kinematics;
 mod simulate;
+mod table;
 
 use std::process::ExitCode;
 

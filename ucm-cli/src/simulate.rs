@@ -14,14 +14,37 @@ use ucm_robots::{output, plot};
 use crate::CliError;
 
 /// Scenarios `ucm simulate` knows.
-const SCENARIOS: &str = "exp1, exp2, exp3, planar2_wall, panda_table, ur5_wall";
+const SCENARIOS: &str = "exp1, exp2, exp3, planar2_wall, panda_table, ur5_wall, table";
 
 /// Arguments of `ucm simulate`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Scenario: exp1, exp2, exp3 (the paper's pantograph experiments), planar2_wall,
-    /// panda_table, ur5_wall (URDF arms).
+    /// panda_table, ur5_wall (URDF arms), table (any URDF arm: --urdf, --base, --tip).
     pub scenario: String,
+    /// `table`: the URDF file of the arm.
+    #[arg(long, value_name = "FILE")]
+    pub urdf: Option<PathBuf>,
+    /// `table`: base link of the chain.
+    #[arg(long, value_name = "LINK")]
+    pub base: Option<String>,
+    /// `table`: tip link of the chain (the tool point is its origin).
+    #[arg(long, value_name = "LINK")]
+    pub tip: Option<String>,
+    /// `table`: start configuration, comma-separated, rad or m (default: IK to a point in
+    /// front of the base, `ucm_robots::table::default_q0`).
+    #[arg(long, value_name = "a,b,...", allow_hyphen_values = true)]
+    pub q0: Option<String>,
+    /// `table`: pressing force F⁺_z, N. Default 5.
+    #[arg(long, value_name = "N")]
+    pub force: Option<f64>,
+    /// `table`: the task, `pose` (the only one supported so far).
+    #[arg(long, value_name = "pose")]
+    pub task: Option<String>,
+    /// `table`: per-joint torque-rate limit of the controller's output stage, N·m/s
+    /// (libfranka: 1000). Default none.
+    #[arg(long, value_name = "R")]
+    pub torque_rate_limit: Option<f64>,
     /// Force fed to the controller: sensor (F/T model), rfob (the controller's reaction force
     /// observer), ideal (exact contact force). Pantograph scenarios only.
     #[arg(long, default_value = "sensor")]
@@ -250,6 +273,7 @@ pub fn run(a: &Args) -> Result<(), CliError> {
         "exp1" => (pantograph(Scenario::exp1(), a)?, true),
         "exp2" => (pantograph(Scenario::exp2(), a)?, true),
         "exp3" => (pantograph(Scenario::exp3(), a)?, true),
+        "table" => (crate::table::run_table(a)?, false),
         name => match ArmScenario::by_name(name) {
             Some(s) => (arm(s, a)?, false),
             None => {

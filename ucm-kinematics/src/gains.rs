@@ -181,10 +181,7 @@ pub fn for_chain(
         return Err(GainError::BadPeriod(dt));
     }
     let m = axes.len();
-    let distinct = axes
-        .iter()
-        .enumerate()
-        .all(|(i, a)| !axes[..i].contains(a));
+    let distinct = axes.iter().enumerate().all(|(i, a)| !axes[..i].contains(a));
     if m == 0 || !distinct {
         return Err(GainError::BadAxes);
     }
@@ -217,10 +214,7 @@ pub fn for_chain(
     let a_chol = a.cholesky().ok_or(GainError::Singular)?;
     let ainv_jt = a_chol.solve(&jt.transpose());
     let inv_lambda = &jt * &ainv_jt;
-    let lambda = inv_lambda
-        .cholesky()
-        .ok_or(GainError::Singular)?
-        .inverse();
+    let lambda = inv_lambda.cholesky().ok_or(GainError::Singular)?.inverse();
     if lambda.iter().any(|v| !v.is_finite()) {
         return Err(GainError::Singular);
     }

@@ -32,7 +32,10 @@ fn panda_gains_follow_the_rule_at_1khz_and_5khz() {
         g.task_inertia, g.acceleration_capacity, p.k
     );
     assert_eq!(p.validate(KinematicsDims::vector(7, 6)), Ok(()));
-    assert_eq!(p.torque_limit, vec![87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]);
+    assert_eq!(
+        p.torque_limit,
+        vec![87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]
+    );
     assert!(p.dob_bandwidth.iter().all(|&x| (x - 600.0).abs() < 1e-9));
     for i in 0..6 {
         assert!(p.k[i] > 0.0 && p.k[i] <= 400.0 + 1e-9, "k = {:?}", p.k);
@@ -63,7 +66,10 @@ fn ur5_and_planar2_gains_are_valid() {
         g.task_inertia, g.acceleration_capacity, g.params.k
     );
     assert_eq!(g.params.validate(KinematicsDims::vector(6, 3)), Ok(()));
-    assert_eq!(g.params.torque_limit, vec![150.0, 150.0, 150.0, 28.0, 28.0, 28.0]);
+    assert_eq!(
+        g.params.torque_limit,
+        vec![150.0, 150.0, 150.0, 28.0, 28.0, 28.0]
+    );
     let (c, d) = chain("planar2", "base", "tool");
     let g = for_chain(&d, &c, &[-0.6, 1.6], 1e-3, &[Axis::X, Axis::Y]).unwrap();
     assert_eq!(g.params.validate(KinematicsDims::vector(2, 2)), Ok(()));
@@ -128,7 +134,10 @@ fn ik_reaches_positions_and_poses_within_limits() {
         let q = c.inverse_pose(&target, &q0, &IkOptions::default()).unwrap();
         let f = c.pose(&q);
         assert!((f.translation.vector - p).norm() < 1e-6, "{name}");
-        assert!((f.rotation * target.rotation.inverse()).angle() < 1e-5, "{name}");
+        assert!(
+            (f.rotation * target.rotation.inverse()).angle() < 1e-5,
+            "{name}"
+        );
         for (x, l) in q.iter().zip(c.limits()) {
             assert!(*x >= l.lower && *x <= l.upper, "{name}: {x} outside limits");
         }

@@ -21,11 +21,7 @@ pub const MAX_PLANT_STEPS: f64 = 1e9;
 
 /// Checks `duration` (s), `dt` (s) and `substeps` against the bounds of this module; the
 /// `(field, value)` of the first violation.
-pub fn check_timing(
-    duration: f64,
-    dt: f64,
-    substeps: usize,
-) -> Result<(), (&'static str, f64)> {
+pub fn check_timing(duration: f64, dt: f64, substeps: usize) -> Result<(), (&'static str, f64)> {
     if !(duration.is_finite() && duration > 0.0 && duration <= MAX_DURATION) {
         return Err(("duration", duration));
     }

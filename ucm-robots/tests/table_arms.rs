@@ -14,8 +14,7 @@ use ucm_kinematics::{Axis, ChainDynamics, SerialChain, UrdfModel, for_chain};
 use ucm_robots::arm::{ArmOptions, ArmReference, ArmScenario, ArmTask, run_arm_scenario};
 use ucm_robots::table::{
     TABLE_BELOW, TABLE_DAMPING, TABLE_DURATION, TABLE_FORCE, TABLE_STIFFNESS,
-    contact_rms_tangential_error, default_q0, table_obstacle, table_reference,
-    torque_rate_stats,
+    contact_rms_tangential_error, default_q0, table_obstacle, table_reference, torque_rate_stats,
 };
 
 const POSE: [Axis; 6] = [Axis::X, Axis::Y, Axis::Z, Axis::Rx, Axis::Ry, Axis::Rz];
@@ -97,13 +96,22 @@ fn assert_bounds(name: &str, o: &Outcome) {
     assert!(o.force <= 0.05, "{name}: force RMS {}", o.force);
     assert!(o.peak <= 2.0, "{name}: peak {}", o.peak);
     assert!(o.free <= 1e-3, "{name}: free RMS {}", o.free);
-    assert!(o.tangential <= 1e-3, "{name}: tangential RMS {}", o.tangential);
+    assert!(
+        o.tangential <= 1e-3,
+        "{name}: tangential RMS {}",
+        o.tangential
+    );
 }
 
 #[test]
 fn shipped_arms_on_the_table() {
     for (name, urdf, base, tip) in [
-        ("panda", ucm_robots::arm::PANDA_URDF, "panda_link0", "panda_link8"),
+        (
+            "panda",
+            ucm_robots::arm::PANDA_URDF,
+            "panda_link0",
+            "panda_link8",
+        ),
         ("ur5", ucm_robots::arm::UR5_URDF, "base_link", "tool0"),
     ] {
         let o = run_table(name, urdf.to_owned(), base, tip, f64::INFINITY);
@@ -117,7 +125,13 @@ fn shipped_arms_on_the_table() {
 #[test]
 fn panda_table_with_the_franka_torque_rate_limit() {
     let urdf = ucm_robots::arm::PANDA_URDF.to_owned();
-    let o = run_table("panda (1000 N·m/s)", urdf, "panda_link0", "panda_link8", 1000.0);
+    let o = run_table(
+        "panda (1000 N·m/s)",
+        urdf,
+        "panda_link0",
+        "panda_link8",
+        1000.0,
+    );
     assert_bounds("panda (1000 N·m/s)", &o);
     assert!(o.rate_max <= 1000.0 * (1.0 + 1e-9), "{}", o.rate_max);
 }
@@ -165,8 +179,18 @@ fn example_robot_data_arms_on_the_table() {
             "j2s6s200_end_effector",
         ),
         ("z1", "z1_description/urdf/z1.urdf", "link00", "link06"),
-        ("ur3", "ur_description/urdf/ur3_robot.urdf", "base_link", "tool0"),
-        ("xarm7", "xarm_description/urdf/xarm7.urdf", "link_base", "link7"),
+        (
+            "ur3",
+            "ur_description/urdf/ur3_robot.urdf",
+            "base_link",
+            "tool0",
+        ),
+        (
+            "xarm7",
+            "xarm_description/urdf/xarm7.urdf",
+            "link_base",
+            "link7",
+        ),
     ] {
         let urdf = std::fs::read_to_string(dir.join(file)).unwrap();
         let o = run_table(name, urdf, base, tip, f64::INFINITY);
