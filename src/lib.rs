@@ -2,6 +2,7 @@
 
 pub use ucm_core as core;
 pub use ucm_kinematics as kinematics;
+pub use ucm_plot as plot;
 pub use ucm_robots as robots;
 
 /// What the README example and the table task need, in one import:

@@ -12,8 +12,9 @@ use std::sync::OnceLock;
 
 use ucm_core::UmcParams;
 use ucm_kinematics::{Axis, ChainDynamics, SerialChain, for_chain};
-use ucm_robots::arm::{ArmOptions, ArmReference, ArmScenario, ArmTask, run_arm_scenario};
+use ucm_robots::arm::{ArmOptions, ArmScenario, ArmTask, run_arm_scenario};
 use ucm_robots::record::RunRecord;
+use ucm_robots::sim::RefSample;
 use ucm_robots::table::{
     TABLE_BELOW, TABLE_DAMPING, TABLE_DURATION, TABLE_FORCE, TABLE_STIFFNESS,
     contact_rms_tangential_error, default_q0, table_obstacle, table_reference, torque_rate_stats,
@@ -38,8 +39,8 @@ fn params(_: usize, _: usize) -> UmcParams {
         .unwrap_or_else(|| UmcParams::new(0, 0))
 }
 
-fn reference(t: f64, x0: &[f64]) -> ArmReference {
-    table_reference(t, x0, 6, *FORCE.get().unwrap_or(&TABLE_FORCE))
+fn reference(t: f64, x0: &[f64], r: &mut RefSample) {
+    table_reference(t, x0, *FORCE.get().unwrap_or(&TABLE_FORCE), r)
 }
 
 fn obstacle(p: [f64; 3]) -> ucm_robots::environment::Obstacle {

@@ -17,8 +17,8 @@
 
 use ucm_kinematics::{ChainIkError, IkOptions, SerialChain};
 
-use crate::arm::ArmReference;
 use crate::environment::{ContactParams, Obstacle, Shape};
+use crate::sim::RefSample;
 
 /// Duration of the table task, s.
 pub const TABLE_DURATION: f64 = 5.0;
@@ -71,27 +71,22 @@ pub fn table_path(t: f64, p0: [f64; 3]) -> ([f64; 3], [f64; 3], [f64; 3]) {
     ([x, y, z], [xd, yd, zd], [xdd, ydd, zdd])
 }
 
-/// The reference of the table task for a task whose first three coordinates are the tool
-/// position and whose other coordinates (a pose task's orientation quaternion) are held at
-/// `x0`; `m` task axes (3 for a position task, 6 for a pose task), pressing force `force` N.
-pub fn table_reference(t: f64, x0: &[f64], m: usize, force: f64) -> ArmReference {
+/// The reference of the table task, written in place into `r` (sized for the task by
+/// [`RefSample::new`]): the first three task coordinates are the tool position, the others (a
+/// pose task's orientation quaternion) are held at `x0`; pressing force `force` N. Allocates
+/// nothing.
+pub fn table_reference(t: f64, x0: &[f64], force: f64, r: &mut RefSample) {
     let (p, v, a) = table_path(t, [x0[0], x0[1], x0[2]]);
-    let mut x = x0.to_vec();
-    x[..3].copy_from_slice(&p);
-    let mut xd = vec![0.0; m];
-    let mut xdd = vec![0.0; m];
-    xd[..3].copy_from_slice(&v);
-    xdd[..3].copy_from_slice(&a);
-    let f_pos: Vec<f64> = (0..m)
-        .map(|i| if i < 3 { force } else { TORQUE_REFERENCE })
-        .collect();
-    let f_neg = f_pos.iter().map(|f| -f).collect();
-    ArmReference {
-        x,
-        xd,
-        xdd,
-        f_pos,
-        f_neg,
+    r.x.copy_from_slice(x0);
+    r.x[..3].copy_from_slice(&p);
+    r.position = p;
+    r.xd.fill(0.0);
+    r.xdd.fill(0.0);
+    r.xd[..3].copy_from_slice(&v);
+    r.xdd[..3].copy_from_slice(&a);
+    for (i, (fp, fnn)) in r.f_pos.iter_mut().zip(r.f_neg.iter_mut()).enumerate() {
+        *fp = if i < 3 { force } else { TORQUE_REFERENCE };
+        *fnn = -*fp;
     }
 }
 

@@ -11,7 +11,8 @@ use std::path::PathBuf;
 
 use ucm_core::UmcParams;
 use ucm_kinematics::{Axis, ChainDynamics, SerialChain, UrdfModel, for_chain};
-use ucm_robots::arm::{ArmOptions, ArmReference, ArmScenario, ArmTask, run_arm_scenario};
+use ucm_robots::arm::{ArmOptions, ArmScenario, ArmTask, run_arm_scenario};
+use ucm_robots::sim::RefSample;
 use ucm_robots::table::{
     TABLE_BELOW, TABLE_DAMPING, TABLE_DURATION, TABLE_FORCE, TABLE_STIFFNESS,
     contact_rms_tangential_error, default_q0, table_obstacle, table_reference, torque_rate_stats,
@@ -29,8 +30,8 @@ fn rule_params(_: usize, _: usize) -> UmcParams {
     RULE.with(|r| r.borrow().clone().expect("rule params set"))
 }
 
-fn reference(t: f64, x0: &[f64]) -> ArmReference {
-    table_reference(t, x0, 6, TABLE_FORCE)
+fn reference(t: f64, x0: &[f64], r: &mut RefSample) {
+    table_reference(t, x0, TABLE_FORCE, r)
 }
 
 struct Outcome {
