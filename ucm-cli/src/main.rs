@@ -36,7 +36,7 @@ enum Command {
     /// Evaluate FK, Jacobian, mass matrix, gravity and bias torques of a chain at q (JSON).
     Kinematics(kinematics::Args),
     /// Simulate a scenario (the paper's experiments, the arm examples), with fault injection.
-    Simulate(simulate::Args),
+    Simulate(Box<simulate::Args>),
     /// Measure tick, kinematics and simulation speed and allocations (a few seconds).
     Bench(bench::Args),
     /// Identify nominal inertia and friction (or a URDF chain's dynamics) from a CSV log.

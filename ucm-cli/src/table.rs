@@ -101,7 +101,7 @@ pub fn run_table(a: &Args) -> Result<RunRecord, CliError> {
         )));
     }
     let rate = a.torque_rate_limit.unwrap_or(f64::INFINITY);
-    if !(rate > 0.0) {
+    if rate.is_nan() || rate <= 0.0 {
         return Err(CliError(format!(
             "--torque-rate-limit must be > 0 N·m/s, got {rate}"
         )));

@@ -100,7 +100,8 @@ fn gain_rule_refuses_bad_inputs_and_singular_configurations() {
         Err(GainError::BadAxes)
     );
     // Elbow straight (q3 = 0) with the arm stretched up: the position task is singular.
-    let stretched = [0.0, -1.5708, 0.0, -1.5708, 0.0, 0.0];
+    let h = std::f64::consts::FRAC_PI_2;
+    let stretched = [0.0, -h, 0.0, -h, 0.0, 0.0];
     assert_eq!(
         for_chain(&d, &c, &stretched, 1e-3, &POSE).map(|_| ()),
         Err(GainError::Singular)

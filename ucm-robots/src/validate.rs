@@ -32,7 +32,7 @@ pub fn check_timing(duration: f64, dt: f64, substeps: usize) -> Result<(), (&'st
         return Err(("substeps", substeps as f64));
     }
     let ticks = (duration / dt).round();
-    if ticks < 1.0 || ticks > MAX_TICKS {
+    if !(1.0..=MAX_TICKS).contains(&ticks) {
         return Err(("duration / dt (ticks)", ticks));
     }
     if ticks * substeps as f64 > MAX_PLANT_STEPS {
@@ -81,7 +81,7 @@ impl ArmOptions {
         if !(self.sensor.noise_sigma.is_finite() && self.sensor.noise_sigma >= 0.0) {
             return bad("sensor.noise_sigma", self.sensor.noise_sigma);
         }
-        if !(self.sensor.bandwidth > 0.0) {
+        if self.sensor.bandwidth.is_nan() || self.sensor.bandwidth <= 0.0 {
             return bad("sensor.bandwidth", self.sensor.bandwidth);
         }
         if scenario.q0.iter().any(|v| !v.is_finite()) {
