@@ -108,7 +108,10 @@ pub fn run_table(a: &Args) -> Result<RunRecord, CliError> {
     }
     let urdf =
         std::fs::read_to_string(&path).map_err(|e| CliError(format!("{}: {e}", path.display())))?;
-    let model = load(&path)?;
+    let model = load(&path, false)?;
+    for w in model.warnings() {
+        eprintln!("warning: {}: {w}", path.display());
+    }
     let chain = SerialChain::new(&model, &base, &tip)?;
     let n = chain.dof();
     let q0 = match &a.q0 {
