@@ -43,8 +43,9 @@
 //! and the stiffness rule of `ucm_robots::tuning` is applied on top by callers that know the
 //! nominal stiffness. Everything else keeps the [`UmcParams::new`] defaults.
 //!
-//! `q0` must be well conditioned: if $J A_n^{-1} J^T$ is not positive definite (the task is
-//! singular at `q0`, or has more rows than the chain has joints) the rule refuses
+//! `q0` must be well conditioned: if $J A_n^{-1} J^T$ is not positive definite or the ratio of
+//! its extreme eigenvalues is below [`MIN_CONDITION`] (the task is singular at `q0`, or has
+//! more rows than the chain has joints) the rule refuses
 //! ([`GainError::Singular`]).
 
 use nalgebra::DMatrix;
@@ -59,6 +60,9 @@ pub const DEFAULT_ENVIRONMENT_DAMPING: f64 = 100.0;
 /// The saturated-axis speed limit the rule assumes (the [`UmcParams::new`] default), m/s or
 /// rad/s.
 pub const RULE_SPEED_LIMIT: f64 = 0.25;
+
+/// Smallest ratio of the extreme eigenvalues of `J A_n⁻¹ Jᵀ` at `q0` the rule accepts.
+pub const MIN_CONDITION: f64 = 1e-9;
 
 /// Something the rule did that the user should know.
 #[derive(Clone, Debug, PartialEq)]
@@ -214,6 +218,15 @@ pub fn for_chain(
     let a_chol = a.cholesky().ok_or(GainError::Singular)?;
     let ainv_jt = a_chol.solve(&jt.transpose());
     let inv_lambda = &jt * &ainv_jt;
+    // Conditioning: an exactly singular task can still pass a Cholesky factorisation by
+    // rounding; refuse when the eigenvalues of J A⁻¹ Jᵀ span more than 1e9.
+    let eig = inv_lambda.clone().symmetric_eigenvalues();
+    let (lo, hi) = eig.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &e| {
+        (lo.min(e), hi.max(e))
+    });
+    if !(lo > 0.0 && hi.is_finite() && lo >= hi * MIN_CONDITION) {
+        return Err(GainError::Singular);
+    }
     let lambda = inv_lambda.cholesky().ok_or(GainError::Singular)?.inverse();
     if lambda.iter().any(|v| !v.is_finite()) {
         return Err(GainError::Singular);
