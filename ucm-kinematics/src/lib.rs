@@ -12,6 +12,8 @@ pub mod atomic;
 pub mod chain;
 pub mod dynamics;
 pub mod error;
+pub mod gains;
+pub mod ik;
 pub mod math;
 pub mod model;
 pub mod pantograph;
@@ -23,6 +25,8 @@ pub use dynamics::{
     ChainDynamics, DynamicsData, DynamicsOptions, ModelInertia, ModelTorque, OffChainBodies,
 };
 pub use error::{DynamicsFault, Element, IkError, ModelError};
+pub use gains::{ChainGains, ForChain, GainError, GainWarning, for_chain};
+pub use ik::{ChainIkError, IkOptions};
 pub use math::{Frame, frame_from_xyz_rpy};
 pub use model::{
     INERTIA_EIG_RTOL, Inertial, Joint, JointDynamics, JointKind, JointLimits, LIMIT_MEANS_NONE,

@@ -45,6 +45,10 @@ pub enum ArmError {
     /// The controller parameters were rejected.
     #[error("controller parameters: {0}")]
     Params(#[from] ucm_core::ParamError),
+    /// A run option (or the scenario's duration, period or `q0`) is out of range
+    /// ([`ArmOptions::validate`]).
+    #[error("{0}")]
+    RunOption(#[from] crate::validate::ArmOptionError),
     /// A vector has the wrong length for the robot.
     #[error("`{what}` has {got} entries, the robot {expected} joints")]
     Length {
@@ -856,6 +860,7 @@ pub fn run_arm_with(
     opts: &ArmOptions,
     ctrl: &mut dyn TaskController,
 ) -> Result<RunRecord, ArmError> {
+    opts.validate(s)?;
     run_arm_on(s, &ArmRobot::load(s)?, opts, ctrl)
 }
 

@@ -10,6 +10,8 @@
 //! * [`record`]: the shared record of a run (the plots of the `ucm-plot` crate read it and
 //!   nothing else);
 //! * [`output`]: CSV time series, JSON metrics and summary tables;
+//! * [`table`]: the table task of `ucm simulate table` (reference, surface, default `q0`);
+//! * [`validate`]: run options checked before anything is allocated;
 //! * [`baselines`]: impedance, admittance, switching and parallel force/position control for comparison.
 
 pub mod arm;
@@ -23,4 +25,6 @@ pub mod record;
 pub mod scenario;
 pub mod sensors;
 pub mod sim;
+pub mod table;
 pub mod tuning;
+pub mod validate;
