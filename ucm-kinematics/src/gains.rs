@@ -207,9 +207,9 @@ pub fn for_chain(
     }
 
     // Λ(q0) = (J A⁻¹ Jᵀ)⁻¹ on the task rows.
-    let mut dyn_ = dynamics.clone();
+    let mut data = dynamics.new_data();
     let mut a = DMatrix::zeros(n, n);
-    dyn_.mass_matrix(q0, &mut a);
+    dynamics.mass_matrix(&mut data, q0, &mut a);
     let (_, j6) = chain.forward_alloc(q0);
     let mut jt = DMatrix::zeros(m, n);
     for (r, ax) in axes.iter().enumerate() {
