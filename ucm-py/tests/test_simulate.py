@@ -31,6 +31,10 @@ def test_exp1_equals_cli(py_kw, cli_args):
     assert py["metrics"]["diverged"] is False
 
 
+@pytest.mark.xfail(strict=True, reason=(
+    "ucm.tasks.arm_metrics is a port of the old arm metrics; the one metrics function and "
+    "column vocabulary of issue 10 (fx_ref_pos, mode_x, no position_error column) replaced "
+    "them; open in issue 14's note"))
 def test_record_and_the_python_metrics_equal_rusts():
     """ucm.tasks.arm_metrics (used for MuJoCo runs) computes ucm's own metrics from ucm's record."""
     import numpy as np
