@@ -129,10 +129,14 @@ pub struct FitReport {
     /// Parameters estimated.
     pub parameters: usize,
     /// Condition number of the column-scaled regressor (per-joint model: the worst joint).
+    /// `+∞` (saved as the JSON string `"inf"`) when a singular value underflows to zero.
+    #[serde(with = "condition_serde")]
     pub condition_number: f64,
-    /// Condition number of the unscaled regressor (unit-dependent).
+    /// Condition number of the unscaled regressor (unit-dependent); `+∞` as above.
+    #[serde(with = "condition_serde")]
     pub raw_condition_number: f64,
-    /// Per-joint condition numbers (per-joint model only).
+    /// Per-joint condition numbers (per-joint model only); `+∞` as above.
+    #[serde(with = "condition_vec_serde")]
     pub joint_condition_numbers: Vec<f64>,
     /// RMS of the residual torque per joint, N·m or N.
     pub residual_rms: Vec<f64>,
@@ -650,5 +654,64 @@ impl TorqueModel for IdentifiedDynamics {
     ) -> bool {
         scratch.eval_model_torque(q, qd, out);
         true
+    }
+}
+
+/// A condition number in JSON: a number, or the string `"inf"` for `+∞` (JSON has no
+/// infinity; serde_json would write `null`, which does not load back as an `f64`).
+#[derive(Serialize, Deserialize)]
+#[serde(untagged)]
+enum Condition {
+    Number(f64),
+    Text(String),
+}
+
+impl Condition {
+    fn of(v: f64) -> Self {
+        if v.is_finite() {
+            Condition::Number(v)
+        } else if v == f64::INFINITY {
+            Condition::Text("inf".into())
+        } else {
+            Condition::Text("nan".into())
+        }
+    }
+    fn value<E: serde::de::Error>(self) -> Result<f64, E> {
+        match self {
+            Condition::Number(v) => Ok(v),
+            Condition::Text(t) if t == "inf" => Ok(f64::INFINITY),
+            Condition::Text(t) if t == "nan" => Ok(f64::NAN),
+            Condition::Text(t) => Err(E::custom(format!(
+                "condition number must be a number or \"inf\", got \"{t}\""
+            ))),
+        }
+    }
+}
+
+mod condition_serde {
+    use super::Condition;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        Condition::of(*v).serialize(s)
+    }
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Condition::deserialize(d)?.value()
+    }
+}
+
+mod condition_vec_serde {
+    use super::Condition;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
+        let c: Vec<Condition> = v.iter().map(|&x| Condition::of(x)).collect();
+        c.serialize(s)
+    }
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+        Vec::<Condition>::deserialize(d)?
+            .into_iter()
+            .map(Condition::value)
+            .collect()
     }
 }

@@ -25,3 +25,26 @@ fn coupled_fit_that_would_not_load_is_an_error() {
         }
     }
 }
+
+/// `csv_log` finding 2 (fuzz run of 2026-12-16 on main): an identified model whose JSON did
+/// not reload ("invalid type: null, expected f64"): a non-finite number was written as JSON
+/// `null`. Every model identification returns must validate and reload from its JSON.
+#[test]
+fn identified_model_json_always_reloads() {
+    let text = include_str!("fuzz/csv_log_json_null.csv");
+    let log = ExcitationLog::from_csv_str(text).unwrap();
+    for coupled in [false, true] {
+        let options = IdentOptions {
+            coupled_inertia: coupled,
+            ..IdentOptions::default()
+        };
+        if let Ok(model) = identify_log(&log, None, &options) {
+            model.validate().unwrap();
+            let json = model.to_json();
+            if let Err(e) = IdentifiedModel::from_json(&json) {
+                let line = json.lines().nth(65).unwrap_or("");
+                panic!("coupled={coupled}: {e}; line 66: {line}");
+            }
+        }
+    }
+}
