@@ -40,15 +40,17 @@ pub struct Args {
     /// `table`: pressing force F⁺_z, N. Default 5.
     #[arg(long, value_name = "N")]
     pub force: Option<f64>,
-    /// `table`: the task, `pose` (the only one supported so far).
-    #[arg(long, value_name = "pose")]
+    /// `table`: the task, `pose` (position and orientation, default) or `position` (x, y, z;
+    /// orientation free, posture in the null space).
+    #[arg(long, value_name = "position|pose")]
     pub task: Option<String>,
     /// `table`: per-joint torque-rate limit of the controller's output stage, N·m/s
     /// (libfranka: 1000). Default none.
     #[arg(long, value_name = "R")]
     pub torque_rate_limit: Option<f64>,
     /// Force fed to the controller: sensor (F/T model), rfob (the controller's reaction force
-    /// observer), ideal (exact contact force). Pantograph scenarios only.
+    /// observer), ideal (exact contact force; pantograph scenarios only). The shipped arm
+    /// scenarios take only sensor; `table` takes sensor and rfob.
     #[arg(long, default_value = "sensor")]
     pub force_source: String,
     /// Start at reference + (DX, DY), m.

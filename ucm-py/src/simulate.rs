@@ -261,40 +261,22 @@ fn run(job: Job) -> Result<RunRecord, String> {
     }
 }
 
-/// A `'static` copy of `text`, made once per distinct text (the arm scenarios hold their
-/// URDF and link names as `&'static str`); the copies live as long as the process.
-fn interned(text: String) -> &'static str {
-    use std::collections::HashSet;
-    use std::sync::{Mutex, OnceLock};
-    static TEXTS: OnceLock<Mutex<HashSet<&'static str>>> = OnceLock::new();
-    let mut set = TEXTS
-        .get_or_init(|| Mutex::new(HashSet::new()))
-        .lock()
-        .unwrap_or_else(|e| e.into_inner());
-    if let Some(s) = set.get(text.as_str()) {
-        return s;
-    }
-    let s: &'static str = Box::leak(text.into_boxed_str());
-    set.insert(s);
-    s
-}
-
 /// The arm scenario with the robot replaced as the options say: the same task, obstacle,
 /// references and gains on another URDF chain (the cross-check of docs/results.md).
 fn arm_scenario(mut s: ArmScenario, a: &Opts) -> Result<ArmScenario, String> {
     if let Some(path) = &a.urdf {
         let text =
             std::fs::read_to_string(path).map_err(|e| format!("cannot read '{path}': {e}"))?;
-        s.urdf = interned(text);
+        s.urdf = text;
         if a.base.is_none() || a.tip.is_none() || a.q0.is_none() {
             return Err("urdf needs base, tip and q0 too".into());
         }
     }
     if let Some(b) = &a.base {
-        s.base = interned(b.clone());
+        s.base = b.clone();
     }
     if let Some(t) = &a.tip {
-        s.tip = interned(t.clone());
+        s.tip = t.clone();
     }
     if let Some(q0) = &a.q0 {
         s.q0 = q0.clone();

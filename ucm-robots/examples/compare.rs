@@ -60,7 +60,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             p.stiffness = Some(vec![150.0, 150.0, 150.0, 10.0, 10.0, 10.0]);
         })?;
     runs.push(run_arm_with(&panda, &opts, franka.as_mut())?);
-    print_table(panda.name, &runs);
+    print_table(&panda.name, &runs);
     if let Some(dir) = &out {
         // plot_overlay draws x, y, fx, fy: show the circle's x and the force axis z as "y".
         // The impedance run at the UMC's stiffness bounces off the table with forces up to

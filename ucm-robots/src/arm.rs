@@ -12,11 +12,15 @@
 //! the same URDF (CRBA every tick), gravity and Coriolis from the URDF as its torque model
 //! (which seeds the DOB), and the null-space posture task on the redundant Panda.
 
+use std::sync::Arc;
+
 use ucm_core::nalgebra::DMatrix;
-use ucm_core::{Kinematics, SafetyLimits, Umc, UmcParams};
+use ucm_core::{
+    ForceSource, Kinematics, NominalInertia, SafetyLimits, Umc, UmcParams, VelocitySource,
+};
 use ucm_kinematics::{
-    Axes, Axis, ChainDynamics, DynamicsData, Frame, ModelInertia, ModelTorque, Pose6, SerialChain,
-    TaskScratch, UrdfModel,
+    Axes, Axis, ChainDynamics, ChainGains, ChainIkError, DynamicsData, Frame, GainError,
+    ModelInertia, ModelTorque, Pose6, Position3, SerialChain, TaskScratch, UrdfModel, for_chain,
 };
 
 use crate::environment::{ContactParams, Obstacle, Shape};
@@ -35,7 +39,8 @@ pub const PANDA_URDF: &str = include_str!("../models/panda.urdf");
 /// The UR5 shipped in `ucm-robots/models/ur5.urdf`.
 pub const UR5_URDF: &str = include_str!("../models/ur5.urdf");
 
-/// Errors of an arm run.
+/// Errors of an arm run, and of building an [`ArmScenario`] ([`ArmScenarioBuilder::build`]).
+/// Each names what was wrong and where: the field the user set, the joint, the file.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ArmError {
@@ -68,6 +73,44 @@ pub enum ArmError {
         /// The option.
         field: &'static str,
     },
+    /// The URDF file could not be read.
+    #[error("cannot read the URDF '{path}': {message}")]
+    Io {
+        /// The path given.
+        path: std::path::PathBuf,
+        /// The operating system's message.
+        message: String,
+    },
+    /// A value set on the builder (or a scenario field) is out of range.
+    #[error("`{field}` = {value}: {expected}")]
+    Field {
+        /// The builder method / scenario field (`press`, `table_below`, `duration`, ...).
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// What it must be.
+        expected: &'static str,
+    },
+    /// `q0[index]` is outside the joint's limits.
+    #[error("`q0[{index}]` = {value} is outside the limits [{lower}, {upper}] of joint '{joint}'")]
+    JointLimit {
+        /// Index into `q0`.
+        index: usize,
+        /// The joint's name.
+        joint: String,
+        /// The value given, rad (m).
+        value: f64,
+        /// Lower limit.
+        lower: f64,
+        /// Upper limit.
+        upper: f64,
+    },
+    /// The URDF gain rule refused ([`ucm_kinematics::for_chain`]).
+    #[error("gain rule: {0}")]
+    Gains(#[from] GainError),
+    /// No `q0` was given and the default (IK, [`crate::table::default_q0`]) failed.
+    #[error("default q0 (IK): {0}")]
+    DefaultQ0(#[from] ChainIkError),
 }
 
 /// Which task the controller runs.
@@ -75,15 +118,52 @@ pub enum ArmError {
 pub enum ArmTask {
     /// Tool position in the base x-y plane (m = 2).
     PlanarXY,
+    /// Tool position x, y, z in the base frame (m = 3, [`ucm_kinematics::Position3`]); the
+    /// orientation is free and, on a chain with more than 3 joints, the null-space posture task
+    /// holds the joints near `q0`.
+    Position,
     /// Tool pose (m = 6): position and SO(3) orientation.
     Pose,
+}
+
+/// The short name of the prelude: `Task::Position`.
+pub type Task = ArmTask;
+
+const POSE_AXES: [Axis; 6] = [Axis::X, Axis::Y, Axis::Z, Axis::Rx, Axis::Ry, Axis::Rz];
+
+impl ArmTask {
+    /// The task rows: `[X, Y]`, `[X, Y, Z]` or all six.
+    pub fn axes(self) -> &'static [Axis] {
+        match self {
+            ArmTask::PlanarXY => &POSE_AXES[..2],
+            ArmTask::Position => &POSE_AXES[..3],
+            ArmTask::Pose => &POSE_AXES,
+        }
+    }
+
+    /// Cartesian force axes of the task (2 for the planar task, 3 otherwise).
+    pub fn force_axes(self) -> usize {
+        match self {
+            ArmTask::PlanarXY => 2,
+            ArmTask::Position | ArmTask::Pose => 3,
+        }
+    }
+
+    /// `planar`, `position`, `pose`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ArmTask::PlanarXY => "planar",
+            ArmTask::Position => "position",
+            ArmTask::Pose => "pose",
+        }
+    }
 }
 
 /// References at one instant, in the task's coordinates.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ArmReference {
-    /// Task coordinates (2 for planar; position + quaternion `[x, y, z, qx, qy, qz, qw]` for
-    /// pose).
+    /// Task coordinates (2 for planar, 3 for position; position + quaternion `[x, y, z, qx, qy,
+    /// qz, qw]` for pose).
     pub x: Vec<f64>,
     /// Task velocity (m).
     pub xd: Vec<f64>,
@@ -96,13 +176,18 @@ pub struct ArmReference {
 }
 
 /// A reference generator: time (s) and the initial task coordinates → references, written into
-/// a sample sized for the task (allocation-free). `RefSample::position` is the tool position
-/// the reference stands for (its first three coordinates).
-pub type ReferenceFn = fn(f64, &[f64], &mut RefSample);
+/// a sample sized for the task (allocation-free: it runs every tick). `RefSample::position` is
+/// the tool position the reference stands for (its first three coordinates). Any closure
+/// `Fn(f64, &[f64], &mut RefSample) + Send + Sync` converts with [`Arc::new`].
+pub type ReferenceFn = Arc<dyn Fn(f64, &[f64], &mut RefSample) + Send + Sync>;
+
+/// An obstacle generator: the initial tool position (m, base frame) → the obstacle (called once
+/// at set-up).
+pub type ObstacleFn = Arc<dyn Fn([f64; 3]) -> Obstacle + Send + Sync>;
 
 impl ArmReference {
     /// The reference as an owned value (convenient; the loop uses [`ReferenceFn`] in place).
-    pub fn at(f: ReferenceFn, t: f64, x0: &[f64], m: usize) -> Self {
+    pub fn at(f: &ReferenceFn, t: f64, x0: &[f64], m: usize) -> Self {
         let mut r = RefSample::new(x0.len(), m);
         f(t, x0, &mut r);
         Self {
@@ -115,35 +200,71 @@ impl ArmReference {
     }
 }
 
-/// An example application on a URDF arm.
-#[derive(Clone, Debug)]
+/// Where an arm's controller gains come from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ArmGains {
+    /// The URDF rule, [`ucm_kinematics::for_chain`] at the scenario's `q0`, period `dt` and
+    /// task axes (nothing tuned per robot). The default of [`ArmScenario::builder`].
+    Rule,
+    /// These parameters (sized for the robot and the task; `dt` must be the scenario's).
+    Params(UmcParams),
+}
+
+/// An application on a URDF arm: the robot, the start, the task, the obstacle and the
+/// references. The shipped ones are [`ArmScenario::planar2_wall`], [`ArmScenario::panda_table`]
+/// and [`ArmScenario::ur5_wall`]; any other is made with [`ArmScenario::builder`] (which checks
+/// every field). All data is owned.
+#[derive(Clone)]
 pub struct ArmScenario {
-    /// Name (`planar2_wall`, `panda_table`, `ur5_wall`).
-    pub name: &'static str,
+    /// Name (`planar2_wall`, `panda_table`, `ur5_wall`, `table`, ...).
+    pub name: String,
     /// URDF text.
-    pub urdf: &'static str,
+    pub urdf: String,
     /// Base link.
-    pub base: &'static str,
+    pub base: String,
     /// Tip link.
-    pub tip: &'static str,
+    pub tip: String,
     /// Tool point along the tip link's z axis, m (the contact point).
     pub tool_z: f64,
-    /// Initial configuration, rad.
+    /// Initial configuration, rad (m for prismatic joints). The robot starts at rest there.
     pub q0: Vec<f64>,
     /// The task.
     pub task: ArmTask,
     /// The obstacle, placed relative to the initial tool position (m).
-    pub obstacle: fn([f64; 3]) -> Obstacle,
+    pub obstacle: ObstacleFn,
     /// References.
     pub reference: ReferenceFn,
     /// Duration, s.
     pub duration: f64,
     /// Control period, s.
     pub dt: f64,
-    /// Controller parameters (sized for the task).
-    pub params: fn(usize, usize) -> UmcParams,
+    /// Controller gains.
+    pub gains: ArmGains,
+    /// Per-joint torque-rate limit of the controller's output stage, N·m/s, applied on top of
+    /// the gains (`None`: the gains' own `torque_rate_limit`). libfranka's `limitRate` uses
+    /// 1000 N·m/s.
+    pub torque_rate_limit: Option<f64>,
     /// The task axis whose force is regulated (for metrics and plots): 0 = x, 1 = y, 2 = z.
     pub force_axis: usize,
+}
+
+impl std::fmt::Debug for ArmScenario {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ArmScenario")
+            .field("name", &self.name)
+            .field("urdf", &format_args!("<{} bytes>", self.urdf.len()))
+            .field("base", &self.base)
+            .field("tip", &self.tip)
+            .field("tool_z", &self.tool_z)
+            .field("q0", &self.q0)
+            .field("task", &self.task)
+            .field("duration", &self.duration)
+            .field("dt", &self.dt)
+            .field("gains", &self.gains)
+            .field("torque_rate_limit", &self.torque_rate_limit)
+            .field("force_axis", &self.force_axis)
+            .finish_non_exhaustive()
+    }
 }
 
 fn arm_params(dof: usize, task: usize) -> UmcParams {
@@ -289,43 +410,41 @@ fn planar_reference(t: f64, x0: &[f64], r: &mut RefSample) {
 impl ArmScenario {
     /// Planar 2-link arm: trace a path that runs into a wall and along it.
     pub fn planar2_wall() -> Self {
-        Self {
-            name: "planar2_wall",
-            urdf: PLANAR2_URDF,
-            base: "base",
-            tip: "tool",
-            tool_z: 0.0,
-            q0: vec![-0.6, 1.6],
-            task: ArmTask::PlanarXY,
-            obstacle: |p| {
-                Obstacle::new(
-                    Shape::Wall {
-                        point: [p[0] + 0.04, 0.0],
-                        normal: [-1.0, 0.0],
-                    },
-                    ContactParams::paper(),
-                )
-            },
-            reference: planar_reference,
-            duration: 5.0,
-            dt: 1e-3,
-            params: planar_params,
-            force_axis: 0,
-        }
+        shipped(
+            Self::builder(UrdfSource::Text(PLANAR2_URDF.into()), "base", "tool")
+                .name("planar2_wall")
+                .q0(vec![-0.6, 1.6])
+                .task(ArmTask::PlanarXY)
+                .obstacle(|p| {
+                    Obstacle::new(
+                        Shape::Wall {
+                            point: [p[0] + 0.04, 0.0],
+                            normal: [-1.0, 0.0],
+                        },
+                        ContactParams::paper(),
+                    )
+                })
+                .reference(planar_reference)
+                .duration(5.0)
+                .gains(ArmGains::Params(planar_params(2, 2)))
+                .force_axis(0),
+        )
     }
 
     /// Franka Panda: track a circle on a table while pressing 10 N, leave the table and come
     /// back; posture task in the null space.
     pub fn panda_table() -> Self {
-        Self {
-            name: "panda_table",
-            urdf: PANDA_URDF,
-            base: "panda_link0",
-            tip: "panda_link8",
-            tool_z: 0.1,
-            q0: vec![0.0, -0.6, 0.0, -2.4, 0.0, 1.8, 0.785],
-            task: ArmTask::Pose,
-            obstacle: |p| {
+        shipped(
+            Self::builder(
+                UrdfSource::Text(PANDA_URDF.into()),
+                "panda_link0",
+                "panda_link8",
+            )
+            .name("panda_table")
+            .tool_z(0.1)
+            .q0(vec![0.0, -0.6, 0.0, -2.4, 0.0, 1.8, 0.785])
+            .task(ArmTask::Pose)
+            .obstacle(|p| {
                 Obstacle::new(
                     Shape::Plane {
                         point: [0.0, 0.0, p[2] - 0.03],
@@ -337,44 +456,40 @@ impl ArmScenario {
                         ..ContactParams::paper()
                     },
                 )
-            },
-            reference: panda_reference,
-            duration: 7.0,
-            dt: 1e-3,
-            params: panda_params,
-            force_axis: 2,
-        }
+            })
+            .reference(panda_reference)
+            .duration(7.0)
+            .gains(ArmGains::Params(panda_params(7, 6)))
+            .force_axis(2),
+        )
     }
 
     /// UR5: push against a vertical wall with a force profile.
     pub fn ur5_wall() -> Self {
-        Self {
-            name: "ur5_wall",
-            urdf: UR5_URDF,
-            base: "base_link",
-            tip: "tool0",
-            tool_z: 0.05,
-            q0: vec![0.0, -1.9, 1.9, -1.571, -1.571, 0.0],
-            task: ArmTask::Pose,
-            obstacle: |p| {
-                Obstacle::new(
-                    Shape::Plane {
-                        point: [p[0] + 0.03, 0.0, 0.0],
-                        normal: [-1.0, 0.0, 0.0],
-                    },
-                    ContactParams {
-                        stiffness: 10_000.0,
-                        damping: 100.0,
-                        ..ContactParams::paper()
-                    },
-                )
-            },
-            reference: ur5_reference,
-            duration: 6.0,
-            dt: 1e-3,
-            params: ur5_params,
-            force_axis: 0,
-        }
+        shipped(
+            Self::builder(UrdfSource::Text(UR5_URDF.into()), "base_link", "tool0")
+                .name("ur5_wall")
+                .tool_z(0.05)
+                .q0(vec![0.0, -1.9, 1.9, -1.571, -1.571, 0.0])
+                .task(ArmTask::Pose)
+                .obstacle(|p| {
+                    Obstacle::new(
+                        Shape::Plane {
+                            point: [p[0] + 0.03, 0.0, 0.0],
+                            normal: [-1.0, 0.0, 0.0],
+                        },
+                        ContactParams {
+                            stiffness: 10_000.0,
+                            damping: 100.0,
+                            ..ContactParams::paper()
+                        },
+                    )
+                })
+                .reference(ur5_reference)
+                .duration(6.0)
+                .gains(ArmGains::Params(ur5_params(6, 6)))
+                .force_axis(0),
+        )
     }
 
     /// All three.
@@ -388,6 +503,343 @@ impl ArmScenario {
     }
 }
 
+/// A shipped scenario, through the builder. Its data are constants of this file, checked by
+/// the unit test `shipped_scenarios_build`; a failure here is a bug of this crate.
+#[track_caller]
+fn shipped(b: ArmScenarioBuilder) -> ArmScenario {
+    match b.build() {
+        Ok(s) => s,
+        Err(e) => unreachable!("a shipped arm scenario is invalid: {e}"),
+    }
+}
+
+/// The robot of [`ArmScenario::builder`]: URDF text, or a file to read.
+#[derive(Clone, Debug, PartialEq)]
+pub enum UrdfSource {
+    /// URDF text (e.g. [`PANDA_URDF`]).
+    Text(String),
+    /// A URDF file, read by [`ArmScenarioBuilder::build`].
+    File(std::path::PathBuf),
+}
+
+impl From<&std::path::Path> for UrdfSource {
+    fn from(p: &std::path::Path) -> Self {
+        UrdfSource::File(p.to_path_buf())
+    }
+}
+
+impl From<std::path::PathBuf> for UrdfSource {
+    fn from(p: std::path::PathBuf) -> Self {
+        UrdfSource::File(p)
+    }
+}
+
+/// Builds an [`ArmScenario`]; made by [`ArmScenario::builder`]. Every setter documents its
+/// unit and default; [`ArmScenarioBuilder::build`] checks them all and names the one that is
+/// wrong. Without any setter it is the table task of `ucm simulate table`
+/// ([`crate::table`]): start at rest at [`crate::table::default_q0`], a table 1 cm below the
+/// tool (10 kN/m, 100 N·s/m), press 5 N, pose task, the URDF gain rule, 1 kHz, 5 s.
+#[must_use = "a builder does nothing until .build()"]
+#[derive(Clone)]
+pub struct ArmScenarioBuilder {
+    source: UrdfSource,
+    base: String,
+    tip: String,
+    name: String,
+    tool_z: f64,
+    q0: Option<Vec<f64>>,
+    task: ArmTask,
+    below: f64,
+    stiffness: f64,
+    damping: f64,
+    press: f64,
+    obstacle: Option<ObstacleFn>,
+    reference: Option<ReferenceFn>,
+    duration: f64,
+    dt: f64,
+    gains: ArmGains,
+    torque_rate_limit: Option<f64>,
+    force_axis: usize,
+}
+
+impl ArmScenario {
+    /// A builder for the robot `urdf` (text: `UrdfSource::Text`, or a path:
+    /// `Path::new("arm.urdf")`) from link `base` to link `tip`. See [`ArmScenarioBuilder`].
+    ///
+    /// ```
+    /// use ucm_robots::arm::{ArmScenario, ArmTask, UrdfSource, PANDA_URDF};
+    /// let s = ArmScenario::builder(UrdfSource::Text(PANDA_URDF.into()), "panda_link0", "panda_link8")
+    ///     .q0(vec![0.0, -0.6, 0.0, -2.4, 0.0, 1.8, 0.785])
+    ///     .table_below(0.01)
+    ///     .press(5.0)
+    ///     .task(ArmTask::Position)
+    ///     .build()
+    ///     .unwrap();
+    /// assert_eq!(s.task, ArmTask::Position);
+    /// ```
+    pub fn builder(
+        urdf: impl Into<UrdfSource>,
+        base: impl Into<String>,
+        tip: impl Into<String>,
+    ) -> ArmScenarioBuilder {
+        ArmScenarioBuilder {
+            source: urdf.into(),
+            base: base.into(),
+            tip: tip.into(),
+            name: "table".into(),
+            tool_z: 0.0,
+            q0: None,
+            task: ArmTask::Pose,
+            below: crate::table::TABLE_BELOW,
+            stiffness: crate::table::TABLE_STIFFNESS,
+            damping: crate::table::TABLE_DAMPING,
+            press: crate::table::TABLE_FORCE,
+            obstacle: None,
+            reference: None,
+            duration: crate::table::TABLE_DURATION,
+            dt: 1e-3,
+            gains: ArmGains::Rule,
+            torque_rate_limit: None,
+            force_axis: 2,
+        }
+    }
+}
+
+impl ArmScenarioBuilder {
+    /// Name of the scenario (in the record and the output file names). Default `table`.
+    pub fn name(mut self, name: impl Into<String>) -> Self {
+        self.name = name.into();
+        self
+    }
+    /// Initial configuration, rad (m), one value per joint of the chain, within the joint
+    /// limits. Default: [`crate::table::default_q0`] (IK to a point in front of the base).
+    pub fn q0(mut self, q0: impl Into<Vec<f64>>) -> Self {
+        self.q0 = Some(q0.into());
+        self
+    }
+    /// Tool point along the tip link's z axis, m. Default 0.
+    pub fn tool_z(mut self, z: f64) -> Self {
+        self.tool_z = z;
+        self
+    }
+    /// The task. Default [`ArmTask::Pose`].
+    pub fn task(mut self, task: ArmTask) -> Self {
+        self.task = task;
+        self
+    }
+    /// The table (normal +z of the base frame) this far below the start tool point, m, ≥ 0.
+    /// Default 0.01. Ignored when [`ArmScenarioBuilder::obstacle`] is set.
+    pub fn table_below(mut self, below: f64) -> Self {
+        self.below = below;
+        self
+    }
+    /// Contact stiffness of the table, N/m, > 0. Default 10 000.
+    pub fn stiffness(mut self, k: f64) -> Self {
+        self.stiffness = k;
+        self
+    }
+    /// Contact damping of the table, N·s/m, ≥ 0. Default 100.
+    pub fn damping(mut self, d: f64) -> Self {
+        self.damping = d;
+        self
+    }
+    /// Pressing force `F⁺_z` of the table reference ([`crate::table::table_reference`]), N, > 0.
+    /// Default 5. Ignored when [`ArmScenarioBuilder::reference`] is set.
+    pub fn press(mut self, force: f64) -> Self {
+        self.press = force;
+        self
+    }
+    /// Any obstacle, from the initial tool position (m). Default: the table.
+    pub fn obstacle(mut self, f: impl Fn([f64; 3]) -> Obstacle + Send + Sync + 'static) -> Self {
+        self.obstacle = Some(Arc::new(f));
+        self
+    }
+    /// Any reference (see [`ReferenceFn`]; it must not allocate). Default: the table task.
+    pub fn reference(
+        mut self,
+        f: impl Fn(f64, &[f64], &mut RefSample) + Send + Sync + 'static,
+    ) -> Self {
+        self.reference = Some(Arc::new(f));
+        self
+    }
+    /// Duration, s. Default 5 (the table task).
+    pub fn duration(mut self, d: f64) -> Self {
+        self.duration = d;
+        self
+    }
+    /// Control period, s. Default 1e-3 (1 kHz, the Franka and UR real-time rate).
+    pub fn dt(mut self, dt: f64) -> Self {
+        self.dt = dt;
+        self
+    }
+    /// Controller gains. Default [`ArmGains::Rule`].
+    pub fn gains(mut self, g: ArmGains) -> Self {
+        self.gains = g;
+        self
+    }
+    /// Per-joint torque-rate limit, N·m/s, > 0 (libfranka: 1000). Default: none.
+    pub fn torque_rate_limit(mut self, r: f64) -> Self {
+        self.torque_rate_limit = Some(r);
+        self
+    }
+    /// The task axis whose force is regulated (metrics, plots): 0 = x, 1 = y, 2 = z.
+    /// Default 2.
+    pub fn force_axis(mut self, axis: usize) -> Self {
+        self.force_axis = axis;
+        self
+    }
+
+    /// Reads and checks everything: the URDF (file and chain), `q0` (length, finite, within
+    /// the joint limits; or the default by IK), every number set, the timing
+    /// ([`crate::validate::check_timing`]), and the gains (the rule at `q0`, or the given
+    /// parameters against the robot and the task).
+    ///
+    /// # Errors
+    /// [`ArmError::Io`], [`ArmError::Model`] for the robot; [`ArmError::Length`],
+    /// [`ArmError::Field`] (`q0`), [`ArmError::JointLimit`], [`ArmError::DefaultQ0`] for the
+    /// start; [`ArmError::Field`] naming the setter for a number out of range;
+    /// [`ArmError::Gains`] / [`ArmError::Params`] for the gains.
+    pub fn build(self) -> Result<ArmScenario, ArmError> {
+        let urdf = match self.source {
+            UrdfSource::Text(t) => t,
+            UrdfSource::File(path) => std::fs::read_to_string(&path).map_err(|e| ArmError::Io {
+                message: e.to_string(),
+                path,
+            })?,
+        };
+        let field = |field, value: f64, ok: bool, expected| {
+            if ok {
+                Ok(())
+            } else {
+                Err(ArmError::Field {
+                    field,
+                    value,
+                    expected,
+                })
+            }
+        };
+        let (b, k, d, f) = (self.below, self.stiffness, self.damping, self.press);
+        field(
+            "tool_z",
+            self.tool_z,
+            self.tool_z.is_finite(),
+            "must be finite, m",
+        )?;
+        field(
+            "table_below",
+            b,
+            b.is_finite() && b >= 0.0,
+            "must be finite and >= 0 m",
+        )?;
+        field(
+            "stiffness",
+            k,
+            k.is_finite() && k > 0.0,
+            "must be finite and > 0 N/m",
+        )?;
+        field(
+            "damping",
+            d,
+            d.is_finite() && d >= 0.0,
+            "must be finite and >= 0 N·s/m",
+        )?;
+        field(
+            "press",
+            f,
+            f.is_finite() && f > 0.0,
+            "must be finite and > 0 N",
+        )?;
+        if let Some(r) = self.torque_rate_limit {
+            field("torque_rate_limit", r, r > 0.0, "must be > 0 N·m/s")?;
+        }
+        crate::validate::check_timing(self.duration, self.dt, 1).map_err(|(name, value)| {
+            ArmError::Field {
+                field: if name == "dt" { "dt" } else { "duration" },
+                value,
+                expected: "must be finite and positive, within the limits of ucm_robots::validate",
+            }
+        })?;
+        let axes = self.task.force_axes();
+        field(
+            "force_axis",
+            self.force_axis as f64,
+            self.force_axis < axes,
+            "must name a Cartesian axis of the task (0 = x, 1 = y, 2 = z for position and pose)",
+        )?;
+        let model = UrdfModel::from_str(&urdf)?;
+        let mut chain = SerialChain::new(&model, &self.base, &self.tip)?;
+        chain.set_tool(tool_frame(self.tool_z));
+        let q0 = match self.q0 {
+            Some(q) => {
+                check_q0(&chain, &q)?;
+                q
+            }
+            None => crate::table::default_q0(&chain)?,
+        };
+        let reference = self.reference.unwrap_or_else(|| {
+            let force = f;
+            Arc::new(move |t, x0: &[f64], r: &mut RefSample| {
+                crate::table::table_reference(t, x0, force, r)
+            })
+        });
+        let obstacle = self
+            .obstacle
+            .unwrap_or_else(|| Arc::new(move |p| crate::table::table_obstacle(p, b, k, d)));
+        let s = ArmScenario {
+            name: self.name,
+            urdf,
+            base: self.base,
+            tip: self.tip,
+            tool_z: self.tool_z,
+            q0,
+            task: self.task,
+            obstacle,
+            reference,
+            duration: self.duration,
+            dt: self.dt,
+            gains: self.gains,
+            torque_rate_limit: self.torque_rate_limit,
+            force_axis: self.force_axis,
+        };
+        // The gains against this robot and task (the rule refuses a singular q0).
+        let robot = ArmRobot { model, chain };
+        let p = s.controller_params(&robot)?;
+        let kin = task_kinematics(&s, &robot.chain)?;
+        p.validate(kin.dims())?;
+        Ok(s)
+    }
+}
+
+/// `q0` against the chain: one finite value per joint, within `[lower, upper]`.
+fn check_q0(chain: &SerialChain, q0: &[f64]) -> Result<(), ArmError> {
+    let n = chain.dof();
+    if q0.len() != n {
+        return Err(ArmError::Length {
+            what: "q0",
+            expected: n,
+            got: q0.len(),
+        });
+    }
+    for (i, (&v, l)) in q0.iter().zip(chain.limits()).enumerate() {
+        if !v.is_finite() {
+            return Err(ArmError::Field {
+                field: "q0",
+                value: v,
+                expected: "every entry must be finite, rad (m)",
+            });
+        }
+        if v < l.lower || v > l.upper {
+            return Err(ArmError::JointLimit {
+                index: i,
+                joint: chain.joint_names()[i].clone(),
+                value: v,
+                lower: l.lower,
+                upper: l.upper,
+            });
+        }
+    }
+    Ok(())
+}
 /// Options of an arm run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ArmOptions {
@@ -408,6 +860,15 @@ pub struct ArmOptions {
     /// The supervisor around the UMC of [`run_arm_scenario`]. Default
     /// [`Supervision::ScenarioDefault`] ([`ArmScenario::safety_limits`]).
     pub supervisor: Supervision,
+    /// Where the controller's contact force comes from. Default [`ForceFeed::Sensor`] (the F/T
+    /// sensor at the tool); [`ForceFeed::Rfob`]: the UMC's reaction force observer
+    /// (`ForceSource::ReactionObserver` at the DOB bandwidth), no sensor; [`ForceFeed::Ideal`]:
+    /// the exact contact force.
+    pub force_source: ForceFeed,
+    /// Nominal inertia of the UMC, as a multiple of the URDF's: `A_n(q) = S · A(q)`,
+    /// dimensionless, > 0. Default 1. The torque model (gravity, Coriolis, friction) stays the
+    /// URDF's.
+    pub inertia_scale: f64,
 }
 
 impl Default for ArmOptions {
@@ -420,12 +881,47 @@ impl Default for ArmOptions {
             substeps: 10,
             decimate: 1,
             supervisor: Supervision::ScenarioDefault,
+            force_source: ForceFeed::Sensor,
+            inertia_scale: 1.0,
         }
     }
 }
 
 type ArmKinematics = Box<dyn Kinematics<Scratch = TaskScratch>>;
-type ArmUmc = Guarded<ArmKinematics, ModelInertia, ModelTorque>;
+type ArmUmc = Guarded<ArmKinematics, ArmInertia, ModelTorque>;
+
+/// The UMC's nominal inertia on an arm: the URDF's `A(q)` (CRBA) times
+/// [`ArmOptions::inertia_scale`].
+#[derive(Clone, Debug)]
+pub struct ArmInertia {
+    model: ModelInertia,
+    scale: f64,
+}
+
+impl ArmInertia {
+    /// `A_n(q) = scale · A(q)` of `dynamics`.
+    pub fn new(dynamics: ChainDynamics, scale: f64) -> Self {
+        Self {
+            model: ModelInertia(dynamics),
+            scale,
+        }
+    }
+}
+
+impl NominalInertia for ArmInertia {
+    type Scratch = DynamicsData;
+
+    fn new_scratch(&self) -> DynamicsData {
+        self.model.new_scratch()
+    }
+
+    fn inertia(&self, data: &mut DynamicsData, q: &[f64], a_n: &mut DMatrix<f64>) {
+        self.model.inertia(data, q, a_n);
+        if self.scale != 1.0 {
+            a_n.scale_mut(self.scale);
+        }
+    }
+}
 
 fn tool_frame(z: f64) -> Frame {
     let mut f = Frame::identity();
@@ -447,8 +943,8 @@ pub struct ArmRobot {
 impl ArmRobot {
     /// Parses the scenario's URDF and compiles its chain (the only URDF parse of a run).
     pub fn load(s: &ArmScenario) -> Result<Self, ArmError> {
-        let model = UrdfModel::from_str(s.urdf)?;
-        let mut chain = SerialChain::new(&model, s.base, s.tip)?;
+        let model = UrdfModel::from_str(&s.urdf)?;
+        let mut chain = SerialChain::new(&model, &s.base, &s.tip)?;
         chain.set_tool(tool_frame(s.tool_z));
         Ok(Self { model, chain })
     }
@@ -464,8 +960,65 @@ impl ArmRobot {
 fn task_kinematics(s: &ArmScenario, chain: &SerialChain) -> Result<ArmKinematics, ArmError> {
     Ok(match s.task {
         ArmTask::PlanarXY => Box::new(Axes::new(chain.clone(), &[Axis::X, Axis::Y])?),
+        ArmTask::Position => Box::new(Position3::new(chain.clone())),
         ArmTask::Pose => Box::new(Pose6::new(chain.clone())),
     })
+}
+
+impl ArmScenario {
+    /// The task kinematics of this scenario on `robot`'s chain (for baselines and tools).
+    ///
+    /// # Errors
+    /// [`ArmError::Model`] if the task cannot be built on the chain.
+    pub fn task_kinematics(
+        &self,
+        robot: &ArmRobot,
+    ) -> Result<Box<dyn Kinematics<Scratch = TaskScratch>>, ArmError> {
+        task_kinematics(self, &robot.chain)
+    }
+
+    /// The URDF gain rule for this scenario ([`ucm_kinematics::for_chain`] at `q0`, `dt`, on the
+    /// task's axes), with its warnings (missing effort limits, capped gains).
+    ///
+    /// # Errors
+    /// [`ArmError::Gains`] if the rule refuses (singular `q0`), [`ArmError::Model`] if the
+    /// dynamics cannot be built.
+    pub fn rule_gains(&self, robot: &ArmRobot) -> Result<ChainGains, ArmError> {
+        Ok(for_chain(
+            &robot.dynamics()?,
+            &robot.chain,
+            &self.q0,
+            self.dt,
+            self.task.axes(),
+        )?)
+    }
+
+    /// The controller parameters of this scenario: [`ArmScenario::gains`] resolved (the rule at
+    /// `q0`, or the given parameters), then [`ArmScenario::torque_rate_limit`] on every joint.
+    /// The force and velocity sources are set by the run ([`ArmUmcController::from_robot`]).
+    ///
+    /// # Errors
+    /// As [`ArmScenario::rule_gains`]; [`ArmError::Field`] (`gains.dt`) if given parameters
+    /// have another period than the scenario.
+    pub fn controller_params(&self, robot: &ArmRobot) -> Result<UmcParams, ArmError> {
+        let mut p = match &self.gains {
+            ArmGains::Rule => self.rule_gains(robot)?.params,
+            ArmGains::Params(p) => {
+                if p.dt != self.dt {
+                    return Err(ArmError::Field {
+                        field: "gains.dt",
+                        value: p.dt,
+                        expected: "must equal the scenario's control period dt",
+                    });
+                }
+                p.clone()
+            }
+        };
+        if let Some(r) = self.torque_rate_limit {
+            p.torque_rate_limit = vec![r; robot.chain.dof()];
+        }
+        Ok(p)
+    }
 }
 
 impl ArmScenario {
@@ -501,24 +1054,41 @@ pub struct ArmUmcController {
 }
 
 impl ArmUmcController {
-    /// Builds it for `s` with the scenario's parameters, bare (no supervisor).
+    /// Builds it for `s` with the scenario's parameters and the default [`ArmOptions`], bare
+    /// (no supervisor).
     pub fn new(s: &ArmScenario) -> Result<Self, ArmError> {
-        Self::from_robot(s, &ArmRobot::load(s)?, None)
+        Self::from_robot(s, &ArmRobot::load(s)?, &ArmOptions::default(), None)
     }
 
     /// Builds it on an already loaded robot, under the supervisor with `limits` (`None`: bare).
+    /// From `opts`: the force source ([`ArmOptions::force_source`]), the nominal inertia scale,
+    /// and the velocity it is told it gets: the plant's filtered-difference estimate at
+    /// [`ArmOptions::velocity_bandwidth`] (`VelocitySource::FilteredDifference`), which is what
+    /// the simulation feeds it.
     pub fn from_robot(
         s: &ArmScenario,
         robot: &ArmRobot,
+        opts: &ArmOptions,
         limits: Option<SafetyLimits>,
     ) -> Result<Self, ArmError> {
-        let n = robot.chain.dof();
-        let nominal = ModelInertia(robot.dynamics()?);
+        let nominal = ArmInertia::new(robot.dynamics()?, opts.inertia_scale);
         let torque_model = ModelTorque::new(robot.dynamics()?);
         let kin = task_kinematics(s, &robot.chain)?;
-        let m = kin.dims().task;
-        let mut params = (s.params)(n, m);
+        let mut params = s.controller_params(robot)?;
         params.null_space.posture = Some(s.q0.clone());
+        params.velocity_source = VelocitySource::FilteredDifference {
+            bandwidth: opts.velocity_bandwidth,
+        };
+        params.force_source = match opts.force_source {
+            ForceFeed::Rfob => ForceSource::ReactionObserver {
+                bandwidth: params
+                    .dob_bandwidth
+                    .iter()
+                    .copied()
+                    .fold(f64::INFINITY, f64::min),
+            },
+            ForceFeed::Ideal | ForceFeed::Sensor => ForceSource::Measured,
+        };
         let umc = Umc::with_model(kin, nominal, torque_model, params)?;
         let out = umc.new_output();
         let umc = Guarded::new(umc, limits)?;
@@ -534,6 +1104,10 @@ impl ArmUmcController {
 impl TaskController for ArmUmcController {
     fn name(&self) -> &str {
         "umc"
+    }
+
+    fn wants_force(&self) -> bool {
+        matches!(self.umc.umc().params().force_source, ForceSource::Measured)
     }
 
     fn step(&mut self, obs: &crate::sim::Observation<'_>, torque: &mut [f64]) -> StepInfo {
@@ -832,10 +1406,11 @@ impl ReferenceSource for ArmReferenceSource {
 /// forces, the task's force axes (x, y for the planar arm; x, y, z for the pose tasks) and one
 /// `q`/`qd`/`tau` per joint.
 pub fn run_arm_scenario(s: &ArmScenario, opts: &ArmOptions) -> Result<RunRecord, ArmError> {
+    opts.validate(s)?;
     let robot = ArmRobot::load(s)?;
     let (x0, m) = initial_task(s, &robot)?;
     let limits = opts.supervisor.limits(s.safety_limits(&x0, m));
-    let mut ctrl = ArmUmcController::from_robot(s, &robot, limits)?;
+    let mut ctrl = ArmUmcController::from_robot(s, &robot, opts, limits)?;
     run_arm_on(s, &robot, opts, &mut ctrl)
 }
 
@@ -888,7 +1463,7 @@ fn run_arm_on(
     }
     let n = robot.chain.dof();
     let (x0, m) = initial_task(s, robot)?;
-    let params = (s.params)(n, m);
+    let params = s.controller_params(robot)?;
     let p0 = robot.chain.pose(&s.q0).translation.vector;
     let obstacle = (s.obstacle)([p0.x, p0.y, p0.z]);
     let mut plant = ArmPlant::new(robot, &s.q0, vec![obstacle])?;
@@ -897,10 +1472,7 @@ fn run_arm_on(
         counts_per_line: 4.0,
         gear_ratio: 1.0,
     };
-    let force_axes = match s.task {
-        ArmTask::PlanarXY => 2,
-        ArmTask::Pose => 3,
-    };
+    let force_axes = s.task.force_axes();
     let mut sensors = LoopSensors {
         joints: JointSensors::new(n, encoder, opts.velocity_bandwidth, 0),
         force: ForceSensor::new(force_axes, opts.sensor, opts.seed),
@@ -913,7 +1485,7 @@ fn run_arm_on(
         drop_rate: 0.0,
         seed: opts.seed,
         record_every: opts.decimate,
-        force_feed: ForceFeed::Sensor,
+        force_feed: opts.force_source,
         exact_velocity: false,
         torque_limit: params.torque_limit.clone(),
         position_axes: 3,
@@ -926,15 +1498,15 @@ fn run_arm_on(
         },
     };
     let reference = ArmReferenceSource {
-        f: s.reference,
+        f: s.reference.clone(),
         x0,
         m,
         z0: p0.z,
     };
     let header = RunRecord {
-        scenario: s.name.to_string(),
+        scenario: s.name.clone(),
         controller: ctrl.name().to_string(),
-        force_source: "sensor".into(),
+        force_source: opts.force_source.name().into(),
         ..RunRecord::default()
     };
     Ok(run_loop(
@@ -945,4 +1517,109 @@ fn run_arm_on(
         &cfg,
         header,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn panda() -> ArmScenarioBuilder {
+        ArmScenario::builder(
+            UrdfSource::Text(PANDA_URDF.into()),
+            "panda_link0",
+            "panda_link8",
+        )
+    }
+
+    #[test]
+    fn shipped_scenarios_build() {
+        let names: Vec<String> = ArmScenario::all().into_iter().map(|s| s.name).collect();
+        assert_eq!(names, ["planar2_wall", "panda_table", "ur5_wall"]);
+    }
+
+    #[test]
+    fn the_builder_names_the_field_that_is_wrong() {
+        match panda().q0(vec![0.0; 5]).build() {
+            Err(ArmError::Length {
+                what: "q0",
+                expected: 7,
+                got: 5,
+            }) => {}
+            other => panic!("{other:?}"),
+        }
+        // Joint 4 of the Panda has the range [-3.0718, -0.0698].
+        match panda().q0(vec![0.0; 7]).build() {
+            Err(ArmError::JointLimit {
+                index: 3, joint, ..
+            }) => {
+                assert_eq!(joint, "panda_joint4")
+            }
+            other => panic!("{other:?}"),
+        }
+        let mut q = vec![0.0, -0.6, 0.0, -2.4, 0.0, 1.8, 0.785];
+        q[2] = f64::NAN;
+        assert!(matches!(
+            panda().q0(q).build(),
+            Err(ArmError::Field { field: "q0", .. })
+        ));
+        for (b, name) in [
+            (panda().press(-1.0), "press"),
+            (panda().press(f64::NAN), "press"),
+            (panda().table_below(-0.1), "table_below"),
+            (panda().stiffness(0.0), "stiffness"),
+            (panda().damping(f64::INFINITY), "damping"),
+            (panda().torque_rate_limit(0.0), "torque_rate_limit"),
+            (panda().duration(-1.0), "duration"),
+            (panda().dt(1e-300), "dt"),
+            (panda().force_axis(3), "force_axis"),
+            (panda().tool_z(f64::NAN), "tool_z"),
+        ] {
+            match b.build() {
+                Err(ArmError::Field { field, .. }) => assert_eq!(field, name),
+                other => panic!("{name}: {other:?}"),
+            }
+        }
+        let missing = std::path::Path::new("/nonexistent/arm.urdf");
+        match ArmScenario::builder(missing, "a", "b").build() {
+            Err(e @ ArmError::Io { .. }) => {
+                assert!(e.to_string().contains("/nonexistent/arm.urdf"))
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(matches!(
+            ArmScenario::builder(UrdfSource::Text(PANDA_URDF.into()), "panda_link0", "nope")
+                .build(),
+            Err(ArmError::Model(_))
+        ));
+        let wrong_dt = ArmGains::Params(UmcParams::new(7, 6));
+        assert!(matches!(
+            panda().gains(wrong_dt).build(),
+            Err(ArmError::Field {
+                field: "gains.dt",
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn the_builder_takes_closures_and_defaults_to_the_table_task() {
+        let depth = 0.02;
+        let s = panda()
+            .q0(vec![0.0, -0.6, 0.0, -2.4, 0.0, 1.8, 0.785])
+            .obstacle(move |p| crate::table::table_obstacle(p, depth, 1e4, 100.0))
+            .build()
+            .unwrap();
+        assert_eq!(s.task, ArmTask::Pose);
+        assert_eq!(s.gains, ArmGains::Rule);
+        match (s.obstacle)([0.0, 0.0, 0.5]).shape {
+            Shape::Plane { point, .. } => assert!((point[2] - 0.48).abs() < 1e-12),
+            other => panic!("{other:?}"),
+        }
+        // The default q0 is within the limits and the default reference presses 5 N.
+        let robot = ArmRobot::load(&s).unwrap();
+        check_q0(&robot.chain, &s.q0).unwrap();
+        let r = ArmReference::at(&s.reference, 2.0, &[0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 1.0], 6);
+        assert_eq!(r.f_pos[2], 5.0);
+        assert_eq!(r.f_neg[2], -5.0);
+    }
 }

@@ -658,21 +658,11 @@ pub fn arm_baseline_with(
     s: &crate::arm::ArmScenario,
     edit: impl FnOnce(&mut BaselineParams),
 ) -> Result<Box<dyn TaskController>, crate::arm::ArmError> {
-    use ucm_kinematics::{
-        Axes, Axis, ChainDynamics, ModelInertia, ModelTorque, Pose6, SerialChain, UrdfModel,
-    };
-    let model = UrdfModel::from_str(s.urdf)?;
-    let mut chain = SerialChain::new(&model, s.base, s.tip)?;
-    let mut tool = ucm_kinematics::Frame::identity();
-    tool.translation.vector.z = s.tool_z;
-    chain.set_tool(tool);
-    let n = chain.dof();
-    let kin: Box<dyn Kinematics<Scratch = ucm_kinematics::TaskScratch>> = match s.task {
-        crate::arm::ArmTask::PlanarXY => Box::new(Axes::new(chain.clone(), &[Axis::X, Axis::Y])?),
-        crate::arm::ArmTask::Pose => Box::new(Pose6::new(chain.clone())),
-    };
+    use ucm_kinematics::{ModelInertia, ModelTorque};
+    let robot = crate::arm::ArmRobot::load(s)?;
+    let kin = s.task_kinematics(&robot)?;
     let m = kin.dims().task;
-    let umc = (s.params)(n, m);
+    let umc = s.controller_params(&robot)?;
     let mut p = BaselineParams::panda(kind, &umc.torque_limit);
     p.kp = vec![umc.c[0] * umc.k[0]; m];
     p.kd = vec![umc.c[0] + umc.k[0]; m];
@@ -682,7 +672,7 @@ pub fn arm_baseline_with(
     p.posture_kp = umc.null_space.stiffness;
     p.posture_kd = umc.null_space.damping;
     edit(&mut p);
-    let dynamics = ChainDynamics::new(&model, &chain)?;
+    let dynamics = robot.dynamics()?;
     Ok(Box::new(Baseline::new(
         kin,
         ModelInertia::new(dynamics.clone()),

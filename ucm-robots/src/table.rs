@@ -185,3 +185,18 @@ pub fn torque_rate_stats(rec: &crate::record::RunRecord) -> Option<(f64, f64)> {
     let p99 = rates[((rates.len() - 1) as f64 * 0.99).round() as usize];
     Some((max, p99))
 }
+
+/// Adds the table task's metrics to `rec` (`docs/metrics.md`): `contact_rms_tangential_error_m`
+/// ([`contact_rms_tangential_error`] after 1 s, the end of the lowering phase), and
+/// `torque_rate_max_nm_s`, `torque_rate_p99_nm_s` ([`torque_rate_stats`]). A metric that does
+/// not apply (no contact after 1 s, fewer than two ticks) is left out.
+pub fn table_metrics(rec: &mut crate::record::RunRecord) {
+    if let Some(e) = contact_rms_tangential_error(rec, 1.0) {
+        rec.metrics
+            .insert("contact_rms_tangential_error_m".into(), e);
+    }
+    if let Some((max, p99)) = torque_rate_stats(rec) {
+        rec.metrics.insert("torque_rate_max_nm_s".into(), max);
+        rec.metrics.insert("torque_rate_p99_nm_s".into(), p99);
+    }
+}

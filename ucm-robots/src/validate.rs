@@ -84,6 +84,9 @@ impl ArmOptions {
         if self.sensor.bandwidth.is_nan() || self.sensor.bandwidth <= 0.0 {
             return bad("sensor.bandwidth", self.sensor.bandwidth);
         }
+        if !(self.inertia_scale.is_finite() && self.inertia_scale > 0.0) {
+            return bad("inertia_scale", self.inertia_scale);
+        }
         if scenario.q0.iter().any(|v| !v.is_finite()) {
             let v = scenario.q0.iter().copied().find(|v| !v.is_finite());
             return bad("q0", v.unwrap_or(f64::NAN));

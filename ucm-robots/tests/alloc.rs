@@ -64,7 +64,9 @@ fn supervised_ticks_and_the_arm_plant_allocate_nothing() {
     // Panda, the supervised UMC of the example application, and its RK4 plant.
     let s = ArmScenario::panda_table();
     let robot = ArmRobot::load(&s).unwrap();
-    let mut ctrl = ArmUmcController::from_robot(&s, &robot, Some(Default::default())).unwrap();
+    let mut ctrl =
+        ArmUmcController::from_robot(&s, &robot, &Default::default(), Some(Default::default()))
+            .unwrap();
     let mut plant = ArmPlant::new(&robot, &s.q0, Vec::new()).unwrap();
     let x0 = {
         let p = robot.chain.pose(&s.q0);

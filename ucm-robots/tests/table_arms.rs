@@ -1,38 +1,19 @@
-//! The table task ([`ucm_robots::table`]) with the URDF gain rule
+//! The table task ([`ucm_robots::table`]) built with `ArmScenario::builder`, the URDF gain rule
 //! ([`ucm_kinematics::for_chain`]) and the default start configuration (IK), on the Panda and
 //! the UR5 shipped in the repo and on arms from the pip package `example-robot-data` (skipped,
-//! with a printed reason, when the package is not found). Bounds (issue 13, item 2): no
+//! with a printed reason, when the package is not found). The planar arm has no z axis; its
+//! rule-gain run is in `gain_rule.rs`.
+//!
+//! Bounds (issue 13, item 2), each with the true nominal inertia and with `A_n = 0.8 A`: no
 //! divergence, force RMS ≤ 5 %, peak ≤ 2, free-motion RMS ≤ 1 mm, tangential RMS in contact
-//! ≤ 1 mm. The nominal inertia ×0.8 case is not covered (the arm controller has no inertia
-//! scale yet).
+//! ≤ 1 mm. Item 8: the Panda's torque rate (p99 over joints and ticks) without a rate limit,
+//! and the bounds with libfranka's 1000 N·m/s limit.
 
-use std::cell::RefCell;
 use std::path::PathBuf;
 
-use ucm_core::UmcParams;
-use ucm_kinematics::{Axis, ChainDynamics, SerialChain, UrdfModel, for_chain};
-use ucm_robots::arm::{ArmOptions, ArmScenario, ArmTask, run_arm_scenario};
-use ucm_robots::sim::RefSample;
-use ucm_robots::table::{
-    TABLE_BELOW, TABLE_DAMPING, TABLE_DURATION, TABLE_FORCE, TABLE_STIFFNESS,
-    contact_rms_tangential_error, default_q0, table_obstacle, table_reference, torque_rate_stats,
-};
-
-const POSE: [Axis; 6] = [Axis::X, Axis::Y, Axis::Z, Axis::Rx, Axis::Ry, Axis::Rz];
-
-thread_local! {
-    // ArmScenario takes a `fn` pointer for its parameters; the rule's output is handed over
-    // through this (one run per thread at a time).
-    static RULE: RefCell<Option<UmcParams>> = const { RefCell::new(None) };
-}
-
-fn rule_params(_: usize, _: usize) -> UmcParams {
-    RULE.with(|r| r.borrow().clone().expect("rule params set"))
-}
-
-fn reference(t: f64, x0: &[f64], r: &mut RefSample) {
-    table_reference(t, x0, TABLE_FORCE, r)
-}
+use ucm_robots::arm::{ArmOptions, ArmScenario, ArmTask, UrdfSource, run_arm_scenario};
+use ucm_robots::sim::ForceFeed;
+use ucm_robots::table::table_metrics;
 
 struct Outcome {
     free: f64,
@@ -44,50 +25,61 @@ struct Outcome {
     diverged: bool,
 }
 
-fn run_table(name: &str, urdf: String, base: &str, tip: &str, rate_limit: f64) -> Outcome {
-    let model = UrdfModel::from_str(&urdf).unwrap();
-    let chain = SerialChain::new(&model, base, tip).unwrap();
-    let dynamics = ChainDynamics::new(&model, &chain).unwrap();
-    let q0 = default_q0(&chain).unwrap_or_else(|e| panic!("{name}: default q0: {e}"));
-    let g = for_chain(&dynamics, &chain, &q0, 1e-3, &POSE)
-        .unwrap_or_else(|e| panic!("{name}: gain rule: {e}"));
-    for w in &g.warnings {
-        println!("{name}: {w}");
+#[derive(Clone, Copy)]
+struct Case {
+    task: ArmTask,
+    inertia_scale: f64,
+    rate_limit: Option<f64>,
+    force: ForceFeed,
+}
+
+const POSE: Case = Case {
+    task: ArmTask::Pose,
+    inertia_scale: 1.0,
+    rate_limit: None,
+    force: ForceFeed::Sensor,
+};
+
+fn run_table(name: &str, urdf: UrdfSource, base: &str, tip: &str, c: Case) -> Outcome {
+    let mut b = ArmScenario::builder(urdf, base, tip)
+        .name(name)
+        .task(c.task);
+    if let Some(r) = c.rate_limit {
+        b = b.torque_rate_limit(r);
     }
-    let mut params = g.params;
-    params.torque_rate_limit = vec![rate_limit; chain.dof()];
-    RULE.with(|r| *r.borrow_mut() = Some(params));
-    let leak = |s: String| -> &'static str { Box::leak(s.into_boxed_str()) };
-    let s = ArmScenario {
-        name: leak(name.to_owned()),
-        urdf: leak(urdf),
-        base: leak(base.to_owned()),
-        tip: leak(tip.to_owned()),
-        tool_z: 0.0,
-        q0: q0.clone(),
-        task: ArmTask::Pose,
-        obstacle: |p| table_obstacle(p, TABLE_BELOW, TABLE_STIFFNESS, TABLE_DAMPING),
-        reference,
-        duration: TABLE_DURATION,
-        dt: 1e-3,
-        params: rule_params,
-        force_axis: 2,
+    let s = b.build().unwrap_or_else(|e| panic!("{name}: {e}"));
+    let o = ArmOptions {
+        inertia_scale: c.inertia_scale,
+        force_source: c.force,
+        ..ArmOptions::default()
     };
-    let rec = run_arm_scenario(&s, &ArmOptions::default()).unwrap();
+    let mut rec = run_arm_scenario(&s, &o).unwrap();
+    table_metrics(&mut rec);
     let m = &rec.metrics;
-    let (rate_max, rate_p99) = torque_rate_stats(&rec).unwrap();
+    let get = |k: &str| m.get(k).copied().unwrap_or(f64::NAN);
     let o = Outcome {
-        free: m["free_rms_position_error_m"],
-        force: m["force_rms_error_rel"],
-        peak: m["peak_force_ratio"],
-        tangential: contact_rms_tangential_error(&rec, 1.0).unwrap_or(f64::NAN),
-        rate_max,
-        rate_p99,
+        free: get("free_rms_position_error_m"),
+        force: get("force_rms_error_rel"),
+        peak: get("peak_force_ratio"),
+        tangential: get("contact_rms_tangential_error_m"),
+        rate_max: get("torque_rate_max_nm_s"),
+        rate_p99: get("torque_rate_p99_nm_s"),
         diverged: rec.flags["diverged"],
     };
     println!(
-        "{name} table (rule gains, q0 {q0:.3?}): free {:.3e} m, force err {:.4}, peak {:.3}, tangential {:.3e} m, torque rate max {:.0} p99 {:.0} N·m/s, diverged {}",
-        o.free, o.force, o.peak, o.tangential, o.rate_max, o.rate_p99, o.diverged
+        "{name} table ({}, ×{}, rate limit {:?}, {}; q0 {:.3?}): free {:.3e} m, force err {:.4}, peak {:.3}, tangential {:.3e} m, torque rate max {:.0} p99 {:.0} N·m/s, diverged {}",
+        c.task.name(),
+        c.inertia_scale,
+        c.rate_limit,
+        c.force.name(),
+        s.q0,
+        o.free,
+        o.force,
+        o.peak,
+        o.tangential,
+        o.rate_max,
+        o.rate_p99,
+        o.diverged
     );
     o
 }
@@ -104,9 +96,8 @@ fn assert_bounds(name: &str, o: &Outcome) {
     );
 }
 
-#[test]
-fn shipped_arms_on_the_table() {
-    for (name, urdf, base, tip) in [
+fn shipped() -> [(&'static str, &'static str, &'static str, &'static str); 2] {
+    [
         (
             "panda",
             ucm_robots::arm::PANDA_URDF,
@@ -114,9 +105,29 @@ fn shipped_arms_on_the_table() {
             "panda_link8",
         ),
         ("ur5", ucm_robots::arm::UR5_URDF, "base_link", "tool0"),
-    ] {
-        let o = run_table(name, urdf.to_owned(), base, tip, f64::INFINITY);
-        assert_bounds(name, &o);
+    ]
+}
+
+#[test]
+fn shipped_arms_on_the_table() {
+    for (name, urdf, base, tip) in shipped() {
+        for task in [ArmTask::Pose, ArmTask::Position] {
+            let c = Case { task, ..POSE };
+            let o = run_table(name, UrdfSource::Text(urdf.into()), base, tip, c);
+            assert_bounds(name, &o);
+        }
+    }
+}
+
+#[test]
+fn shipped_arms_on_the_table_with_nominal_inertia_0_8() {
+    for (name, urdf, base, tip) in shipped() {
+        let c = Case {
+            inertia_scale: 0.8,
+            ..POSE
+        };
+        let o = run_table(name, UrdfSource::Text(urdf.into()), base, tip, c);
+        assert_bounds(&format!("{name} ×0.8"), &o);
     }
 }
 
@@ -125,20 +136,18 @@ fn shipped_arms_on_the_table() {
 /// commanded torque never changes faster than the limit.
 #[test]
 fn panda_table_with_the_franka_torque_rate_limit() {
-    let urdf = ucm_robots::arm::PANDA_URDF.to_owned();
-    let o = run_table(
-        "panda (1000 N·m/s)",
-        urdf,
-        "panda_link0",
-        "panda_link8",
-        1000.0,
-    );
+    let c = Case {
+        rate_limit: Some(1000.0),
+        ..POSE
+    };
+    let urdf = UrdfSource::Text(ucm_robots::arm::PANDA_URDF.into());
+    let o = run_table("panda (1000 N·m/s)", urdf, "panda_link0", "panda_link8", c);
     assert_bounds("panda (1000 N·m/s)", &o);
     assert!(o.rate_max <= 1000.0 * (1.0 + 1e-9), "{}", o.rate_max);
 }
 
-/// `$EXAMPLE_ROBOT_DATA_DIR`, or `<purelib>/cmeel.prefix/share/example-robot-data/robots` of
-/// `$PYTHON` (default `python3`).
+/// `$EXAMPLE_ROBOT_DATA_DIR`, or `<site>/cmeel.prefix/share/example-robot-data/robots` of
+/// `$PYTHON` (default `python3`), for its purelib and its user site (`pip install --user`).
 fn example_robot_data() -> Result<PathBuf, String> {
     if let Ok(d) = std::env::var("EXAMPLE_ROBOT_DATA_DIR") {
         return Ok(PathBuf::from(d));
@@ -147,20 +156,20 @@ fn example_robot_data() -> Result<PathBuf, String> {
     let out = std::process::Command::new(&py)
         .args([
             "-c",
-            "import sysconfig; print(sysconfig.get_paths()['purelib'])",
+            "import site, sysconfig; print(sysconfig.get_paths()['purelib']); print(site.getusersitepackages())",
         ])
         .output()
         .map_err(|e| format!("{py} not runnable: {e}"))?;
-    let lib = String::from_utf8_lossy(&out.stdout).trim().to_owned();
-    let dir = PathBuf::from(lib).join("cmeel.prefix/share/example-robot-data/robots");
-    if dir.is_dir() {
-        Ok(dir)
-    } else {
-        Err(format!(
-            "{} not found (pip install example-robot-data, or set EXAMPLE_ROBOT_DATA_DIR)",
-            dir.display()
-        ))
-    }
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    let dirs: Vec<PathBuf> = text
+        .lines()
+        .map(|l| PathBuf::from(l.trim()).join("cmeel.prefix/share/example-robot-data/robots"))
+        .collect();
+    dirs.iter().find(|d| d.is_dir()).cloned().ok_or_else(|| {
+        format!(
+            "{dirs:?} not found (pip install example-robot-data, or set EXAMPLE_ROBOT_DATA_DIR)"
+        )
+    })
 }
 
 #[test]
@@ -193,8 +202,14 @@ fn example_robot_data_arms_on_the_table() {
             "link7",
         ),
     ] {
-        let urdf = std::fs::read_to_string(dir.join(file)).unwrap();
-        let o = run_table(name, urdf, base, tip, f64::INFINITY);
-        assert_bounds(name, &o);
+        let path = dir.join(file);
+        for inertia_scale in [1.0, 0.8] {
+            let c = Case {
+                inertia_scale,
+                ..POSE
+            };
+            let o = run_table(name, path.as_path().into(), base, tip, c);
+            assert_bounds(&format!("{name} ×{inertia_scale}"), &o);
+        }
     }
 }
