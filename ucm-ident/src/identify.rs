@@ -938,7 +938,9 @@ pub fn identify_chain(
         torque_rms: tau_rms,
         sample_rate_hz: samples.sample_rate_hz,
         options: *options,
-        min_inertia_eigenvalue: f64::NAN,
+        // Set below, from the identified model's A(q) (a finite placeholder until then, so
+        // that `dynamics()` accepts the model).
+        min_inertia_eigenvalue: 0.0,
     };
     let mut model = IdentifiedModel::new(
         joint_names,
@@ -959,6 +961,8 @@ pub fn identify_chain(
         min_eig = min_eig.min(e);
     }
     model.fit.min_inertia_eigenvalue = min_eig;
+    // Never return a model that `IdentifiedModel::load` would refuse.
+    model.validate()?;
     Ok(model)
 }
 

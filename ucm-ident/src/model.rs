@@ -50,7 +50,10 @@ pub const FORMAT_VERSION: u32 = 1;
 pub struct Estimate {
     /// Estimated value.
     pub value: f64,
-    /// Standard deviation from the least-squares covariance.
+    /// Standard deviation from the least-squares covariance; `+∞` (saved as the JSON
+    /// string `"inf"`) when the covariance overflows, i.e. the parameter is not identifiable
+    /// from the log.
+    #[serde(with = "condition_serde")]
     pub std: f64,
 }
 
@@ -79,7 +82,8 @@ pub struct BaseParameter {
     pub column: usize,
     /// Identified value (unit of the independent parameter: kg, kg·m, kg·m², N·m·s/rad, N·m).
     pub value: f64,
-    /// Standard deviation.
+    /// Standard deviation; `+∞` (saved as `"inf"`) as for [`Estimate::std`].
+    #[serde(with = "condition_serde")]
     pub std: f64,
     /// The value the URDF (and its `<dynamics>`) gives this combination.
     pub urdf_value: f64,
@@ -249,6 +253,14 @@ impl IdentifiedModel {
                     if !vals.iter().all(|v| v.is_finite()) {
                         return bad(format!("joint {i}: non-finite parameter"));
                     }
+                    for (what, e) in [
+                        ("inertia", j.inertia),
+                        ("viscous", j.viscous),
+                        ("coulomb", j.coulomb),
+                        ("offset", j.offset),
+                    ] {
+                        check_std(&format!("joint {i} {what}"), e.std)?;
+                    }
                     if j.inertia.value.is_nan() || j.inertia.value <= 0.0 {
                         return bad(format!(
                             "joint {i}: inertia {} must be positive",
@@ -276,10 +288,19 @@ impl IdentifiedModel {
                     if !b.value.is_finite() {
                         return bad(format!("base parameter {}: non-finite value", b.name));
                     }
+                    if !b.urdf_value.is_finite()
+                        || !b.combination.iter().all(|(_, k)| k.is_finite())
+                    {
+                        return bad(format!(
+                            "base parameter {}: non-finite URDF value or combination",
+                            b.name
+                        ));
+                    }
+                    check_std(&format!("base parameter {}", b.name), b.std)?;
                 }
             }
         }
-        Ok(())
+        self.fit.validate()
     }
 
     /// A human-readable summary: fit quality per joint and every parameter with its
@@ -654,6 +675,50 @@ impl TorqueModel for IdentifiedDynamics {
     ) -> bool {
         scratch.eval_model_torque(q, qd, out);
         true
+    }
+}
+
+/// A standard deviation must be ≥ 0 or `+∞` (never NaN or negative).
+fn check_std(what: &str, std: f64) -> Result<(), IdentError> {
+    if std >= 0.0 {
+        Ok(())
+    } else {
+        Err(IdentError::InvalidModel(format!(
+            "{what}: standard deviation {std} must be ≥ 0 (or +∞)"
+        )))
+    }
+}
+
+impl FitReport {
+    /// Every number of the report that JSON must carry as a number is finite (the
+    /// condition numbers may be `+∞`, never NaN).
+    fn validate(&self) -> Result<(), IdentError> {
+        let bad = |what: &str| {
+            Err(IdentError::InvalidModel(format!(
+                "fit report: {what} is not finite"
+            )))
+        };
+        if self.residual_rms.iter().any(|v| !v.is_finite()) {
+            return bad("residual_rms");
+        }
+        if self.torque_rms.iter().any(|v| !v.is_finite()) {
+            return bad("torque_rms");
+        }
+        if !self.sample_rate_hz.is_finite() {
+            return bad("sample_rate_hz");
+        }
+        if !self.min_inertia_eigenvalue.is_finite() {
+            return bad("min_inertia_eigenvalue");
+        }
+        let conditions = [self.condition_number, self.raw_condition_number];
+        if conditions
+            .iter()
+            .chain(&self.joint_condition_numbers)
+            .any(|v| v.is_nan())
+        {
+            return bad("a condition number");
+        }
+        Ok(())
     }
 }
 
