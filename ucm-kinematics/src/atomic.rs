@@ -4,7 +4,9 @@
 //! (`fsync`) and renames it into place; on any error the temporary file is removed and the
 //! target is left as it was. A full disk therefore never leaves a truncated file that looks
 //! like a result. Every writer of the workspace (`ucm simulate --out`, `ucm identify`, the
-//! simulation output of ucm-robots) goes through it.
+//! simulation output of ucm-robots) goes through it; the plots of ucm-plot, which plotters
+//! writes itself, follow the same rule (drawn into a temporary file beside the target, then
+//! renamed).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};

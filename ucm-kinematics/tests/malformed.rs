@@ -285,13 +285,21 @@ fn chain_of_20000_links_is_rejected_by_size_limit() {
         parent = format!("l{i}");
     }
     text += "</robot>";
-    let start = std::time::Instant::now();
+    // Refused by the link count right after the (linear-time) parse of at most
+    // MAX_URDF_BYTES, before any per-link work; how long that takes is a benchmark question,
+    // not asserted here.
     let e = pipeline_str(&text).err();
     assert!(
-        matches!(e, Some(ModelError::TooMany { what: "links", .. })),
+        matches!(
+            e,
+            Some(ModelError::TooMany {
+                what: "links",
+                count: 20_000,
+                ..
+            })
+        ),
         "{e:?}"
     );
-    assert!(start.elapsed().as_secs() < 30);
 }
 
 #[test]

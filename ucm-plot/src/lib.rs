@@ -71,10 +71,11 @@ pub enum PlotError {
         /// The length of `time`.
         expected: usize,
     },
-    /// The output directory could not be created.
-    #[error("cannot create directory {path}: {source}")]
+    /// The output directory could not be created, or a finished image could not be moved
+    /// into place.
+    #[error("cannot write {path}: {source}")]
     Io {
-        /// The directory.
+        /// The directory or file.
         path: PathBuf,
         /// The I/O error.
         source: std::io::Error,
@@ -1773,7 +1774,51 @@ fn draw_error(path: &Path, e: impl std::fmt::Display) -> PlotError {
     }
 }
 
-/// Writes the figure as `<stem>.png` and `<stem>.svg`.
+/// The temporary file an image is drawn into before it is renamed to `path`: beside it (same
+/// file system, so the rename is atomic) and with the same extension (plotters picks the
+/// image format from it): `.<file stem>.tmp-<pid>-<n>.<ext>`.
+fn temp_sibling(path: &Path) -> PathBuf {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "plot".to_owned());
+    let ext = path
+        .extension()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{stem}.tmp-{}-{n}.{ext}", std::process::id()))
+}
+
+/// Writes the image `path` atomically: `draw` writes a temporary file beside it, which is
+/// flushed to disk and renamed into place. On any error the temporary file is removed and
+/// `path` is left as it was, so a failed write (a full disk) never leaves a truncated image
+/// that looks like a result.
+fn write_image_atomically(
+    path: &Path,
+    draw: impl FnOnce(&Path) -> Result<(), PlotError>,
+) -> Result<(), PlotError> {
+    let tmp = temp_sibling(path);
+    let result = draw(&tmp).and_then(|()| {
+        let io = |source| PlotError::Io {
+            path: path.to_path_buf(),
+            source,
+        };
+        std::fs::File::open(&tmp)
+            .and_then(|f| f.sync_all())
+            .map_err(io)?;
+        std::fs::rename(&tmp, path).map_err(io)
+    });
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// Writes the figure as `<stem>.png` and `<stem>.svg`, each atomically
+/// ([`write_image_atomically`]).
 fn render(figure: &impl Figure, stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
     ensure_font()?;
     if let Some(dir) = stem.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -1783,24 +1828,24 @@ fn render(figure: &impl Figure, stem: &Path) -> Result<Vec<PathBuf>, PlotError> 
         })?;
     }
     let png = with_suffix(stem, "png");
-    {
+    write_image_atomically(&png, |tmp| {
         let backend =
-            glyph_text::GlyphText::new(BitMapBackend::new(&png, PNG_SIZE), ttf_noto_sans::REGULAR)
+            glyph_text::GlyphText::new(BitMapBackend::new(tmp, PNG_SIZE), ttf_noto_sans::REGULAR)
                 .ok_or(PlotError::Font)?;
         let root = backend.into_drawing_area();
         figure
             .draw(&root, Target::Bitmap)
             .map_err(|e| draw_error(&png, e))?;
-        root.present().map_err(|e| draw_error(&png, e))?;
-    }
+        root.present().map_err(|e| draw_error(&png, e))
+    })?;
     let svg = with_suffix(stem, "svg");
-    {
-        let root = SVGBackend::new(&svg, PNG_SIZE).into_drawing_area();
+    write_image_atomically(&svg, |tmp| {
+        let root = SVGBackend::new(tmp, PNG_SIZE).into_drawing_area();
         figure
             .draw(&root, Target::Svg)
             .map_err(|e| draw_error(&svg, e))?;
-        root.present().map_err(|e| draw_error(&svg, e))?;
-    }
+        root.present().map_err(|e| draw_error(&svg, e))
+    })?;
     Ok(vec![png, svg])
 }
 

@@ -227,6 +227,44 @@ fn plot_errors() {
     assert!(!dir.path().join("bad.png").exists());
 }
 
+/// Every image is drawn into a temporary file beside its target and renamed into place: no
+/// temporary file is left after a plot, and when the image cannot be put in place (here the
+/// target `<stem>.svg` is a non-empty directory, so the rename fails, as a full disk fails a
+/// write) the error names the file, the earlier image is complete, and nothing else is left.
+#[test]
+fn images_are_written_atomically() {
+    let dir = TempDir::new("atomic");
+    let record = synthetic("sensor", 0.0);
+    let stem = dir.path().join("run");
+    plot_planar_run(&record, &stem).unwrap();
+    let names = |d: &Path| -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(names(dir.path()), ["run.png", "run.svg"]);
+
+    let blocked = dir.path().join("blocked.svg");
+    std::fs::create_dir_all(blocked.join("inside")).unwrap();
+    match plot_planar_run(&record, &dir.path().join("blocked")) {
+        Err(PlotError::Io { path, .. }) => assert_eq!(path, blocked),
+        other => panic!("expected Io on blocked.svg, got {other:?}"),
+    }
+    assert_eq!(
+        names(dir.path()),
+        ["blocked.png", "blocked.svg", "run.png", "run.svg"]
+    );
+    assert!(
+        blocked.join("inside").is_dir(),
+        "the blocking directory is untouched"
+    );
+    let (w, h, _, _) = decode_png(&dir.path().join("blocked.png"));
+    assert_eq!((w, h), PNG_SIZE);
+}
+
 #[test]
 fn csv_header_and_rows() {
     let dir = TempDir::new("csv");
