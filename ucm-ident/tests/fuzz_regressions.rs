@@ -1,6 +1,19 @@
 //! Findings of the `csv_log` fuzz target (`fuzz/`, docs/robustness.md §2), replayed.
 
-use ucm_ident::{ExcitationLog, IdentOptions, IdentifiedModel, identify_log};
+use ucm_ident::{ExcitationLog, IdentError, IdentOptions, IdentifiedModel, identify_log};
+
+/// The per-joint fit (`coupled = false`) and the coupled one of a fuzz input, as the
+/// `csv_log` target runs them.
+fn fits(text: &str) -> [(bool, Result<IdentifiedModel, IdentError>); 2] {
+    let log = ExcitationLog::from_csv_str(text).unwrap();
+    [false, true].map(|coupled| {
+        let options = IdentOptions {
+            coupled_inertia: coupled,
+            ..IdentOptions::default()
+        };
+        (coupled, identify_log(&log, None, &options))
+    })
+}
 
 /// `csv_log` finding 1: a 2-joint log whose coupled fit has a (barely) positive smallest
 /// eigenvalue but fails the Cholesky test of `IdentifiedModel::load`; `identify_log`
@@ -8,14 +21,8 @@ use ucm_ident::{ExcitationLog, IdentOptions, IdentifiedModel, identify_log};
 /// every model identification returns validates and reloads, or identification fails.
 #[test]
 fn coupled_fit_that_would_not_load_is_an_error() {
-    let text = include_str!("fuzz/csv_log_coupled_not_spd.csv");
-    let log = ExcitationLog::from_csv_str(text).unwrap();
-    for coupled in [false, true] {
-        let options = IdentOptions {
-            coupled_inertia: coupled,
-            ..IdentOptions::default()
-        };
-        match identify_log(&log, None, &options) {
+    for (_, result) in fits(include_str!("fuzz/csv_log_coupled_not_spd.csv")) {
+        match result {
             Ok(model) => {
                 model.validate().unwrap();
                 IdentifiedModel::from_json(&model.to_json()).unwrap();
@@ -31,14 +38,8 @@ fn coupled_fit_that_would_not_load_is_an_error() {
 /// `null`. Every model identification returns must validate and reload from its JSON.
 #[test]
 fn identified_model_json_always_reloads() {
-    let text = include_str!("fuzz/csv_log_json_null.csv");
-    let log = ExcitationLog::from_csv_str(text).unwrap();
-    for coupled in [false, true] {
-        let options = IdentOptions {
-            coupled_inertia: coupled,
-            ..IdentOptions::default()
-        };
-        if let Ok(model) = identify_log(&log, None, &options) {
+    for (coupled, result) in fits(include_str!("fuzz/csv_log_json_null.csv")) {
+        if let Ok(model) = result {
             model.validate().unwrap();
             let json = model.to_json();
             if let Err(e) = IdentifiedModel::from_json(&json) {
@@ -57,14 +58,8 @@ fn identified_model_json_always_reloads() {
 /// number, and identification returns only models that reload.
 #[test]
 fn overflowing_fit_is_refused_by_name() {
-    let text = include_str!("fuzz/csv_log_json_null_3.csv");
-    let log = ExcitationLog::from_csv_str(text).unwrap();
-    for coupled in [false, true] {
-        let options = IdentOptions {
-            coupled_inertia: coupled,
-            ..IdentOptions::default()
-        };
-        match identify_log(&log, None, &options) {
+    for (coupled, result) in fits(include_str!("fuzz/csv_log_json_null_3.csv")) {
+        match result {
             Ok(model) => {
                 model.validate().unwrap();
                 IdentifiedModel::from_json(&model.to_json())

@@ -11,20 +11,45 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// The temporary file's name beside `path`: `.<name>.tmp-<pid>-<n>`.
-fn temp_path(path: &Path) -> PathBuf {
+/// The temporary file's name beside `path`: `.<name>.tmp-<pid>-<n>`, or, with `keep_ext`,
+/// `.<file stem>.tmp-<pid>-<n>.<ext>` (for writers that choose the format by extension).
+fn temp_path(path: &Path, keep_ext: bool) -> PathBuf {
     use std::sync::atomic::{AtomicU64, Ordering};
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let name = path
-        .file_name()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".to_owned());
-    let tmp = format!(".{name}.tmp-{}-{n}", std::process::id());
+    let lossy = |s: Option<&std::ffi::OsStr>| s.map(|s| s.to_string_lossy().into_owned());
+    let pid = std::process::id();
+    let tmp = if keep_ext {
+        let stem = lossy(path.file_stem()).unwrap_or_else(|| "out".to_owned());
+        let ext = lossy(path.extension()).unwrap_or_default();
+        format!(".{stem}.tmp-{pid}-{n}.{ext}")
+    } else {
+        let name = lossy(path.file_name()).unwrap_or_else(|| "out".to_owned());
+        format!(".{name}.tmp-{pid}-{n}")
+    };
     match path.parent() {
         Some(dir) if !dir.as_os_str().is_empty() => dir.join(tmp),
         _ => PathBuf::from(tmp),
     }
+}
+
+/// Writes `path` atomically through a writer that opens files itself (an image library):
+/// `write` is given a temporary path beside `path` with the same extension, and must create
+/// the complete file there; it is then `fsync`ed and renamed over `path`. On error the
+/// temporary file is removed and `path` is untouched.
+pub fn write_atomic_via_path<E: From<std::io::Error>>(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), E>,
+) -> Result<(), E> {
+    let tmp = temp_path(path, true);
+    let result = write(&tmp).and_then(|()| {
+        std::fs::File::open(&tmp)?.sync_all()?;
+        Ok(std::fs::rename(&tmp, path)?)
+    });
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
 }
 
 /// Writes `path` atomically with what `fill` writes into the (buffered) file.
@@ -36,7 +61,7 @@ pub fn write_atomic_with(
     path: &Path,
     fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> std::io::Result<()> {
-    let tmp = temp_path(path);
+    let tmp = temp_path(path, false);
     let result = (|| {
         let file = std::fs::OpenOptions::new()
             .write(true)

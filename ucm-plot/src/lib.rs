@@ -1774,47 +1774,34 @@ fn draw_error(path: &Path, e: impl std::fmt::Display) -> PlotError {
     }
 }
 
-/// The temporary file an image is drawn into before it is renamed to `path`: beside it (same
-/// file system, so the rename is atomic) and with the same extension (plotters picks the
-/// image format from it): `.<file stem>.tmp-<pid>-<n>.<ext>`.
-fn temp_sibling(path: &Path) -> PathBuf {
-    use std::sync::atomic::{AtomicU64, Ordering};
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let stem = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "plot".to_owned());
-    let ext = path
-        .extension()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{stem}.tmp-{}-{n}.{ext}", std::process::id()))
-}
-
-/// Writes the image `path` atomically: `draw` writes a temporary file beside it, which is
-/// flushed to disk and renamed into place. On any error the temporary file is removed and
-/// `path` is left as it was, so a failed write (a full disk) never leaves a truncated image
-/// that looks like a result.
+/// Writes the image `path` atomically (`ucm_kinematics::atomic::write_atomic_via_path`):
+/// `draw` writes a temporary file beside it, which is flushed to disk and renamed into place.
+/// On any error the temporary file is removed and `path` is left as it was, so a failed write
+/// (a full disk) never leaves a truncated image that looks like a result.
 fn write_image_atomically(
     path: &Path,
     draw: impl FnOnce(&Path) -> Result<(), PlotError>,
 ) -> Result<(), PlotError> {
-    let tmp = temp_sibling(path);
-    let result = draw(&tmp).and_then(|()| {
-        let io = |source| PlotError::Io {
-            path: path.to_path_buf(),
-            source,
-        };
-        std::fs::File::open(&tmp)
-            .and_then(|f| f.sync_all())
-            .map_err(io)?;
-        std::fs::rename(&tmp, path).map_err(io)
-    });
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+    ucm_kinematics::atomic::write_atomic_via_path(path, |tmp| draw(tmp).map_err(Staged::Plot))
+        .map_err(|e| match e {
+            Staged::Plot(e) => e,
+            Staged::Io(source) => PlotError::Io {
+                path: path.to_path_buf(),
+                source,
+            },
+        })
+}
+
+/// An error of [`write_image_atomically`]: from drawing, or from moving the file into place.
+enum Staged {
+    Plot(PlotError),
+    Io(std::io::Error),
+}
+
+impl From<std::io::Error> for Staged {
+    fn from(e: std::io::Error) -> Self {
+        Staged::Io(e)
     }
-    result
 }
 
 /// Writes the figure as `<stem>.png` and `<stem>.svg`, each atomically
