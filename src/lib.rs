@@ -30,6 +30,16 @@ pub use ucm_robots as robots;
 /// let gains = UmcParams::for_chain(&dynamics, &chain, &q0, 1e-3, &[Axis::X, Axis::Y, Axis::Z])
 ///     .unwrap();
 /// assert_eq!(gains.params.torque_limit[0], 87.0);
+/// // ...and the table task on it, through the builder.
+/// let scenario = ArmScenario::builder(UrdfSource::Text(ucm::robots::arm::PANDA_URDF.into()),
+///     "panda_link0", "panda_link8")
+///     .q0(q0)
+///     .table_below(0.01)
+///     .press(5.0)
+///     .task(Task::Position)
+///     .build()
+///     .unwrap();
+/// assert_eq!(scenario.task, Task::Position);
 /// ```
 pub mod prelude {
     pub use ucm_core::{
@@ -40,9 +50,14 @@ pub mod prelude {
         Axis, ChainDynamics, ChainGains, ForChain, Frame, IkOptions, ModelInertia, ModelTorque,
         Pose6, Position3, SerialChain, UrdfModel, for_chain,
     };
-    pub use ucm_robots::arm::{ArmOptions, ArmReference, ArmScenario, ArmTask, run_arm_scenario};
+    pub use ucm_robots::arm::{
+        ArmError, ArmGains, ArmOptions, ArmReference, ArmScenario, ArmScenarioBuilder, ArmTask,
+        Task, UrdfSource, run_arm_scenario,
+    };
+    pub use ucm_robots::record::RunRecord;
+    pub use ucm_robots::sim::{ForceFeed, RefSample};
     pub use ucm_robots::table::{
-        contact_rms_tangential_error, default_q0, table_obstacle, table_reference,
+        contact_rms_tangential_error, default_q0, table_metrics, table_obstacle, table_reference,
         torque_rate_stats,
     };
 }

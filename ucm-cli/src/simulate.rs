@@ -371,9 +371,16 @@ pub fn run(a: &Args) -> Result<(), CliError> {
                 .unwrap_or("z");
             let (f, mode) = (format!("f{axis}"), format!("mode_{axis}"));
             plot::plot_timeseries(&rec, &["x", "y", "z", &f, &mode], &stem)?;
+            // The tool path in 3-D against the reference, beside the force plot.
+            let mut path = stem.clone().into_os_string();
+            path.push("_path");
+            plot::plot_path_3d(&rec, std::path::Path::new(&path))?;
         }
         if !a.json {
             eprintln!("wrote {}.{{csv,json,png,svg}}", stem.display());
+            if !planar {
+                eprintln!("wrote {}_path.{{png,svg}}", stem.display());
+            }
         }
     }
     if a.json {

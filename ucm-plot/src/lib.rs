@@ -149,6 +149,19 @@ pub fn plot_timeseries(
     render(&figure, path_stem)
 }
 
+/// Plots the tool path of a 3-D run (an arm) in a 3-D chart: `x, y, z` solid against the
+/// reference `x_ref, y_ref, z_ref` dashed, base frame, m, equal scales on the three axes, seen
+/// from the front-left above. Returns the files written (`<path_stem>.png`, `<path_stem>.svg`).
+/// Non-finite samples leave gaps; long records are thinned to about 3000 points per line.
+///
+/// # Errors
+/// [`PlotError`] if the record is empty, a column (`x`, `y`, `z`, `x_ref`, `y_ref`, `z_ref`) is
+/// missing or of the wrong length, or a file cannot be written.
+pub fn plot_path_3d(record: &RunRecord, path_stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
+    let figure = Path3dFigure::new(record)?;
+    render(&figure, path_stem)
+}
+
 /// The unit of a column, guessed from its name: `m` for positions (`x`, `y`, `z`, `p*`, and
 /// their `_ref`), `N` for forces (`f*`), `N·m` for torques (`tau*`), `rad` for joint positions
 /// (`q*`), `rad/s` for joint velocities (`dq*`, `qd*`), `m/s` for task velocities (`v*`, `dx*`),
@@ -859,6 +872,67 @@ impl TimeseriesFigure {
     }
 }
 
+/// The 3-D tool path figure.
+struct Path3dFigure {
+    title: String,
+    /// The tool path and the reference, each split at non-finite samples.
+    tool: Vec<Vec<(f64, f64, f64)>>,
+    reference: Vec<Vec<(f64, f64, f64)>>,
+    /// Cube around both, m: centre and half side.
+    centre: [f64; 3],
+    half: f64,
+}
+
+/// Points of three columns, thinned to about `MAX_3D_POINTS`, split at non-finite samples.
+fn path_3d(x: &[f64], y: &[f64], z: &[f64]) -> Vec<Vec<(f64, f64, f64)>> {
+    const MAX_3D_POINTS: usize = 3000;
+    let step = x.len().div_ceil(MAX_3D_POINTS).max(1);
+    let mut out: Vec<Vec<(f64, f64, f64)>> = vec![Vec::new()];
+    for k in (0..x.len()).step_by(step).chain(x.len().checked_sub(1)) {
+        let p = (x[k], y[k], z[k]);
+        if p.0.is_finite() && p.1.is_finite() && p.2.is_finite() {
+            if let Some(seg) = out.last_mut() {
+                seg.push(p);
+            }
+        } else if out.last().is_some_and(|s| !s.is_empty()) {
+            out.push(Vec::new());
+        }
+    }
+    out.retain(|s| !s.is_empty());
+    out
+}
+
+impl Path3dFigure {
+    fn new(record: &RunRecord) -> Result<Self, PlotError> {
+        check_not_empty(record)?;
+        let get = |n: &str| column(record, n);
+        let tool = path_3d(get("x")?, get("y")?, get("z")?);
+        let reference = path_3d(get("x_ref")?, get("y_ref")?, get("z_ref")?);
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for p in tool.iter().chain(&reference).flatten() {
+            for (i, v) in [p.0, p.1, p.2].into_iter().enumerate() {
+                lo[i] = lo[i].min(v);
+                hi[i] = hi[i].max(v);
+            }
+        }
+        if !lo[0].is_finite() {
+            return Err(PlotError::Empty {
+                what: "no finite tool position".into(),
+            });
+        }
+        let centre = [0, 1, 2].map(|i| 0.5 * (lo[i] + hi[i]));
+        let half = (0..3).map(|i| 0.5 * (hi[i] - lo[i])).fold(1e-3, f64::max) * 1.1;
+        Ok(Path3dFigure {
+            title: format!("{}: tool path (m, base frame)", run_title(record)),
+            tool,
+            reference,
+            centre,
+            half,
+        })
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Drawing (generic over the backend)
 // ---------------------------------------------------------------------------------------------
@@ -950,6 +1024,64 @@ impl Figure for TimeseriesFigure {
         for (area, panel) in areas.iter().zip(&self.panels) {
             draw_time_panel(area, panel, self.t_range, target)?;
         }
+        Ok(())
+    }
+}
+
+impl Figure for Path3dFigure {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        _target: Target,
+    ) -> DrawResult<DB> {
+        root.fill(&WHITE)?;
+        let [cx, cy, cz] = self.centre;
+        let h = self.half;
+        let mut chart = ChartBuilder::on(root)
+            .caption(&self.title, (FONT, TITLE_SIZE).into_font().color(&INK))
+            .margin(40)
+            .build_cartesian_3d(cx - h..cx + h, cz - h..cz + h, cy - h..cy + h)?;
+        chart.with_projection(|mut p| {
+            p.pitch = 0.5;
+            p.yaw = 0.7;
+            p.scale = 0.85;
+            p.into_matrix()
+        });
+        chart
+            .configure_axes()
+            .label_style((FONT, TICK_SIZE).into_font().color(&INK))
+            .x_formatter(&|v| format!("x {v:.3}"))
+            .y_formatter(&|v| format!("z {v:.3}"))
+            .z_formatter(&|v| format!("y {v:.3}"))
+            .draw()?;
+        // plotters' 3-D axes are (x, y up, z depth): the base frame's z is drawn up.
+        let to = |p: &(f64, f64, f64)| (p.0, p.2, p.1);
+        for (k, seg) in self.reference.iter().enumerate() {
+            let pts: Vec<_> = seg.iter().map(to).collect();
+            let series =
+                chart.draw_series(DashedLineSeries::new(pts, 8, 6, INK.stroke_width(2)))?;
+            if k == 0 {
+                series
+                    .label("reference")
+                    .legend(|(x, y)| PathElement::new([(x, y), (x + 30, y)], INK.stroke_width(2)));
+            }
+        }
+        let color = RECORD_COLORS[0];
+        for (k, seg) in self.tool.iter().enumerate() {
+            let pts: Vec<_> = seg.iter().map(to).collect();
+            let series = chart.draw_series(LineSeries::new(pts, color.stroke_width(2)))?;
+            if k == 0 {
+                series.label("tool").legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 30, y)], color.stroke_width(2))
+                });
+            }
+        }
+        chart
+            .configure_series_labels()
+            .label_font((FONT, LEGEND_SIZE).into_font().color(&INK))
+            .background_style(WHITE.mix(0.8))
+            .border_style(INK)
+            .draw()?;
         Ok(())
     }
 }
