@@ -6,7 +6,7 @@
 //! sensor|rfob`, `--inertia-scale S`, `--force N`, `--stiffness K`, `--damping D`,
 //! `--torque-rate-limit R`, `--ft-noise N`, `--seed`.
 
-use ucm_robots::arm::{ArmOptions, ArmRobot, ArmScenario, ArmTask, run_arm_scenario};
+use ucm_robots::arm::{ArmError, ArmOptions, ArmRobot, ArmScenario, ArmTask, run_arm_scenario};
 use ucm_robots::record::RunRecord;
 use ucm_robots::sim::ForceFeed;
 use ucm_robots::table::{TABLE_BELOW, table_metrics};
@@ -90,15 +90,42 @@ pub fn table_scenario(a: &Args) -> Result<(ArmScenario, ArmOptions), CliError> {
         b = b.torque_rate_limit(r);
     }
     // The builder's errors name its setters; on the command line they are options.
-    let s = b.build().map_err(|e| {
-        let text = e
-            .to_string()
-            .replace("`press`", "--force")
-            .replace("`stiffness`", "--stiffness")
-            .replace("`damping`", "--damping")
-            .replace("`torque_rate_limit`", "--torque-rate-limit")
-            .replace("`q0", "--q0 `q0");
-        CliError(text)
+    let s = b.build().map_err(|e| match e {
+        ArmError::Length {
+            what: "q0",
+            expected,
+            got,
+        } => CliError(format!(
+            "--q0 has {got} values, the chain {} → {} has {expected} joints",
+            a.base.as_deref().unwrap_or_default(),
+            a.tip.as_deref().unwrap_or_default()
+        )),
+        ArmError::JointLimit {
+            index,
+            joint,
+            value,
+            lower,
+            upper,
+        } => CliError(format!(
+            "--q0: value {} ({value}) is outside the limits [{lower}, {upper}] of joint '{joint}'",
+            index + 1
+        )),
+        ArmError::Field {
+            field,
+            value,
+            expected,
+        } => {
+            let option = match field {
+                "press" => "--force",
+                "stiffness" => "--stiffness",
+                "damping" => "--damping",
+                "torque_rate_limit" => "--torque-rate-limit",
+                "q0" => "--q0",
+                other => other,
+            };
+            CliError(format!("{option} = {value}: {expected}"))
+        }
+        other => CliError(other.to_string()),
     })?;
     let robot = ArmRobot::load(&s)?;
     let gains = s.rule_gains(&robot)?;

@@ -75,3 +75,41 @@ fn bad_q0_is_refused_naming_it() {
         "{err}"
     );
 }
+
+#[test]
+fn position_task_and_bad_options() {
+    let mut args = PANDA.to_vec();
+    args.extend([
+        "panda_link8",
+        "--task",
+        "position",
+        "--inertia-scale",
+        "0.8",
+        "--json",
+    ]);
+    let out = ucm(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let m = &v["metrics"];
+    assert_eq!(m["diverged"], false);
+    assert!(m["force_rms_error_rel"].as_f64().unwrap() <= 0.05);
+    assert!(m["contact_rms_tangential_error_m"].as_f64().unwrap() <= 1e-3);
+    for (extra, needle) in [
+        (["--task", "joint"], "--task must be `position` or `pose`"),
+        (["--force-source", "ideal"], "--force-source must be"),
+        (["--force=-1", "--seed=1"], "--force = -1"),
+        (["--inertia-scale", "0"], "--inertia-scale must be"),
+    ] {
+        let mut args = PANDA.to_vec();
+        args.push("panda_link8");
+        args.extend(extra);
+        let out = ucm(&args);
+        assert!(!out.status.success(), "{extra:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{extra:?}: {err}");
+    }
+}

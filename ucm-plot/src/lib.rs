@@ -1035,12 +1035,14 @@ impl Figure for Path3dFigure {
         _target: Target,
     ) -> DrawResult<DB> {
         root.fill(&WHITE)?;
+        let root = root.titled(&self.title, (FONT, TITLE_SIZE).into_font().color(&INK))?;
         let [cx, cy, cz] = self.centre;
         let h = self.half;
-        let mut chart = ChartBuilder::on(root)
-            .caption(&self.title, (FONT, TITLE_SIZE).into_font().color(&INK))
-            .margin(40)
-            .build_cartesian_3d(cx - h..cx + h, cz - h..cz + h, cy - h..cy + h)?;
+        let mut chart = ChartBuilder::on(&root).margin(40).build_cartesian_3d(
+            cx - h..cx + h,
+            cz - h..cz + h,
+            cy - h..cy + h,
+        )?;
         chart.with_projection(|mut p| {
             p.pitch = 0.5;
             p.yaw = 0.7;

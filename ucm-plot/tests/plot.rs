@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use ucm_plot::{PNG_SIZE, PlotError, plot_overlay, plot_planar_run, plot_timeseries};
+use ucm_plot::{PNG_SIZE, PlotError, plot_overlay, plot_path_3d, plot_planar_run, plot_timeseries};
 use ucm_robots::output::{
     markdown_table, metrics_json, summary_table, write_csv, write_metrics_json,
 };
@@ -359,4 +359,33 @@ fn summary_tables() {
     assert_eq!(rows.len(), 4, "{md}");
     assert!(rows.iter().all(|r| r.starts_with('|') && r.ends_with('|')));
     assert_eq!(rows[0].matches('|').count(), rows[2].matches('|').count());
+}
+
+#[test]
+fn path_3d_png_and_svg() {
+    let dir = TempDir::new("path3d");
+    let mut r = RunRecord {
+        scenario: "arm".into(),
+        controller: "umc".into(),
+        force_source: "sensor".into(),
+        ..RunRecord::default()
+    };
+    for k in 0..500 {
+        let th = k as f64 * 0.02;
+        r.time.push(k as f64 * 1e-3);
+        r.push("x", 0.4 + 0.02 * th.sin());
+        r.push("y", 0.02 * (1.0 - th.cos()));
+        r.push("z", 0.3);
+        r.push("x_ref", 0.4 + 0.02 * th.sin());
+        r.push("y_ref", 0.02 * (1.0 - th.cos()));
+        r.push("z_ref", if k == 250 { f64::NAN } else { 0.29 });
+    }
+    let files = plot_path_3d(&r, &dir.path().join("arm_path")).unwrap();
+    assert_png_and_svg(&files, &["tool path", "reference", "tool"]);
+    let mut missing = r.clone();
+    missing.columns.remove("z_ref");
+    assert!(matches!(
+        plot_path_3d(&missing, &dir.path().join("missing")),
+        Err(PlotError::MissingColumn { .. })
+    ));
 }
