@@ -11,13 +11,22 @@
 //!
 //!    | gain | rule | at 1 kHz | limit |
 //!    |---|---|---|---|
-//!    | DOB `g_d`, σ-observer `g_σ` (3), (21) | `min(0.6/Δt, 2500)` rad/s | 600 | `gΔt < π` |
-//!    | `K` of (24) | `min(0.4/Δt, 5000)` 1/s, then capped by 3. | 400 | `KΔt < 2` |
+//!    | DOB `g_d`, σ-observer `g_σ` (3), (21) | `min(0.05/Δt, 2500)` rad/s | 50 | `gΔt < π` |
+//!    | `K` of (24) | `min(0.1/Δt, 5000)` 1/s, then capped by 3. | 100 | `KΔt < 2` |
 //!    | `C^x` of (27) | `min(0.02/Δt, K/2)` 1/s (`K` after the cap of 3.) | 20 | |
 //!    | anti-windup governor | `0.2/Δt` rad/s | 200 | `g_vΔt < 2` |
 //!
-//!    At 1 kHz these are the gains the shipped arm scenarios were tuned with; at the paper's
-//!    5 kHz the observers get Table 1's 2500 rad/s.
+//!    The observers and `K` are low on purpose: encoder quantization enters the torque through
+//!    the velocity estimate times `A_n g_d` (the DOB) and `Λ K` (the law), the F/T noise
+//!    through `g_σ` and `K`. With the earlier `g_d = g_σ = 0.6/Δt`, `K = 0.4/Δt` (600 rad/s
+//!    and 400 1/s, the shipped scenarios' presets) the Panda's commanded torque changed at
+//!    15 kN·m/s (99th percentile, table task), fifteen times libfranka's 1000 N·m/s; with these
+//!    and the arm simulation's 500 rad/s velocity estimate it is 0.94 kN·m/s. The price: two
+//!    light arms of example-robot-data (Unitree Z1, xArm7) end at 5.3–6.3 % force RMS, above
+//!    the 5 % bound; a higher `g_σ` fixes them (Z1 2.1 % at `0.2/Δt`) but puts the Panda at
+//!    1.7 kN·m/s and makes it unstable under libfranka's rate limit. Measurements:
+//!    docs/bring-your-own-robot.md, "Torque rate". At the paper's 5 kHz the observers get
+//!    250 rad/s, not Table 1's 2500.
 //! 2. **The effort limits**: the torque limit of joint `j` is its URDF `<limit effort>`. A joint
 //!    whose effort is missing, zero or not finite gets no limit (`+∞`) and a
 //!    [`GainWarning::NoEffortLimit`].
@@ -34,7 +43,8 @@
 //!    or rad/s), so the rule caps $K_i \le a_i / (2 v_{max})$: half the capacity is left for
 //!    the reference's own acceleration and the disturbance estimate. `C^x_i` keeps its rate
 //!    value unless that would exceed `K_i/2` (the error dynamics `ė + Ce` must stay slower
-//!    than the convergence of σ). Measured on the shipped arms (`ucm-robots/tests/gain_rule.rs`):
+//!    than the convergence of σ). Measured on the shipped arms with the earlier `K = 0.4/Δt`
+//!    (`ucm-robots/tests/gain_rule.rs`):
 //!    letting `C` follow `K/20` instead lowers the position bandwidth with the cap and misses
 //!    the 1 mm free-motion bound on the Panda (3.3 mm) and the UR5 (3.0 mm).
 //!
@@ -250,8 +260,8 @@ pub fn for_chain(
 
     let mut p = UmcParams::new(n, m);
     p.dt = dt;
-    let g = (0.6 / dt).min(2500.0);
-    let k_rate = (0.4 / dt).min(5000.0);
+    let g = (0.05 / dt).min(2500.0);
+    let k_rate = (0.1 / dt).min(5000.0);
     p.dob_bandwidth = vec![g; n];
     p.sigma_bandwidth = vec![g; m];
     p.anti_windup.governor_bandwidth = 0.2 / dt;
@@ -270,7 +280,7 @@ pub fn for_chain(
             });
         }
         p.k[i] = k;
-        p.c[i] = (k_rate / 20.0).min(k / 2.0);
+        p.c[i] = (0.02 / dt).min(k / 2.0);
     }
     p.soft_start_bandwidth = p.soft_start_bandwidth.min(0.2 / dt);
     Ok(ChainGains {

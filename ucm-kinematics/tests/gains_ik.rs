@@ -36,9 +36,9 @@ fn panda_gains_follow_the_rule_at_1khz_and_5khz() {
         p.torque_limit,
         vec![87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]
     );
-    assert!(p.dob_bandwidth.iter().all(|&x| (x - 600.0).abs() < 1e-9));
+    assert!(p.dob_bandwidth.iter().all(|&x| (x - 50.0).abs() < 1e-9));
     for i in 0..6 {
-        assert!(p.k[i] > 0.0 && p.k[i] <= 400.0 + 1e-9, "k = {:?}", p.k);
+        assert!(p.k[i] > 0.0 && p.k[i] <= 100.0 + 1e-9, "k = {:?}", p.k);
         assert!((p.c[i] - f64::min(20.0, p.k[i] / 2.0)).abs() < 1e-12);
         assert!((p.rho[i] * p.d_en[i] - 1.0).abs() < 1e-12);
         assert!(g.task_inertia[i] > 0.0 && g.task_inertia[i].is_finite());
@@ -53,7 +53,13 @@ fn panda_gains_follow_the_rule_at_1khz_and_5khz() {
             .any(|w| matches!(w, GainWarning::NoEffortLimit { .. }))
     );
     let g5 = for_chain(&d, &c, &PANDA_Q0, 200e-6, &POSE).unwrap();
-    assert!(g5.params.dob_bandwidth.iter().all(|&x| x == 2500.0));
+    // 0.05 / 200 µs = 250 rad/s.
+    assert!(
+        g5.params
+            .dob_bandwidth
+            .iter()
+            .all(|&x| (x - 250.0).abs() < 1e-9)
+    );
     assert_eq!(g5.params.validate(KinematicsDims::vector(7, 6)), Ok(()));
 }
 

@@ -3,8 +3,9 @@
 //! source turned off in turn, and printed as a Markdown table (docs/bring-your-own-robot.md).
 //!
 //! `cargo run --release -p ucm-robots --example table_torque_rate [-- --velocity-bandwidth W]
-//! [--dob-bandwidth G] [--task position|pose]`: the gains' DOB and σ-observer bandwidth
-//! `G` rad/s (default: the rule's) and the velocity-estimate bandwidth `W` rad/s (default:
+//! [--dob-bandwidth G] [--sigma-bandwidth S] [--k K] [--task position|pose]
+//! [--urdf FILE --base LINK --tip LINK]`: the gains' DOB and σ-observer bandwidth
+//! `G` rad/s (default: the rule's), `K` of (24) capped at `K` 1/s and the velocity-estimate bandwidth `W` rad/s (default:
 //! `ArmOptions`'), for trying other settings.
 
 use ucm_robots::arm::{
@@ -24,19 +25,46 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Some("position") => ArmTask::Position,
         _ => ArmTask::Pose,
     };
-    let s = ArmScenario::builder(
-        UrdfSource::Text(PANDA_URDF.into()),
-        "panda_link0",
-        "panda_link8",
-    )
-    .task(task)
-    .build()?;
+    let robot = match (
+        arg(&args, "--urdf"),
+        arg(&args, "--base"),
+        arg(&args, "--tip"),
+    ) {
+        (Some(f), Some(b), Some(t)) => (UrdfSource::File(f.into()), b, t),
+        _ => (
+            UrdfSource::Text(PANDA_URDF.into()),
+            "panda_link0".into(),
+            "panda_link8".into(),
+        ),
+    };
+    let s = ArmScenario::builder(robot.0, robot.1, robot.2)
+        .task(task)
+        .build()?;
     let mut s = s;
-    if let Some(g) = arg(&args, "--dob-bandwidth") {
-        let g: f64 = g.parse()?;
+    let (g, k, gs) = (
+        arg(&args, "--dob-bandwidth"),
+        arg(&args, "--k"),
+        arg(&args, "--sigma-bandwidth"),
+    );
+    if g.is_some() || k.is_some() || gs.is_some() {
         let mut p = s.controller_params(&ArmRobot::load(&s)?)?;
-        p.dob_bandwidth.fill(g);
-        p.sigma_bandwidth.fill(g);
+        if let Some(gs) = &gs {
+            p.sigma_bandwidth.fill(gs.parse()?);
+        }
+        if let Some(g) = g {
+            let g: f64 = g.parse()?;
+            p.dob_bandwidth.fill(g);
+            if gs.is_none() {
+                p.sigma_bandwidth.fill(g);
+            }
+        }
+        if let Some(k) = k {
+            let k: f64 = k.parse()?;
+            for (ki, ci) in p.k.iter_mut().zip(p.c.iter_mut()) {
+                *ki = ki.min(k);
+                *ci = ci.min(*ki / 2.0);
+            }
+        }
         s.gains = ArmGains::Params(p);
     }
     let mut base = ArmOptions::default();

@@ -849,9 +849,11 @@ pub struct ArmOptions {
     pub sensor: ForceSensorParams,
     /// Encoder counts per revolution at the joint. Default 2²⁰ (a 20-bit absolute encoder).
     pub encoder_counts: f64,
-    /// Velocity-estimate bandwidth, rad/s. Default 2000: it must stay well above the DOB
-    /// bandwidth (600), or the lag of the estimate destabilises the loop (at 300 rad/s all
-    /// three arms chatter and the UR5 diverges).
+    /// Velocity-estimate bandwidth, rad/s. Default 500 (10 × the rule's DOB bandwidth at 1 kHz,
+    /// `ucm_kinematics::gains`). The controller is told the velocity is this estimate
+    /// (`VelocitySource::FilteredDifference`), so its lag does not destabilise the DOB; lowered
+    /// from 2000 to cut the encoder quantization that reaches the torque (issue 13, item 8,
+    /// docs/bring-your-own-robot.md "Torque rate").
     pub velocity_bandwidth: f64,
     /// RK4 substeps per control period. Default 10 (100 µs at the 1 ms period).
     pub substeps: usize,
@@ -877,7 +879,7 @@ impl Default for ArmOptions {
             seed: 1,
             sensor: ForceSensorParams::default(),
             encoder_counts: 1_048_576.0,
-            velocity_bandwidth: 2000.0,
+            velocity_bandwidth: 500.0,
             substeps: 10,
             decimate: 1,
             supervisor: Supervision::ScenarioDefault,
