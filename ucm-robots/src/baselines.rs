@@ -33,12 +33,15 @@
 //!
 //! # Fair tuning
 //!
-//! The position PD gets the **same error dynamics as the UMC in free motion**: the UMC's
-//! `ė + C e = σ`, `σ̇ = −K σ` has poles `−C` and `−K`, so `K_p = C K` and `K_d = C + K`
-//! (pantograph: 75 000 1/s² and 650 1/s; Panda: 8 000 and 420). The DOB bandwidth is the
-//! UMC's (500 rad/s pantograph, 600 Panda). Force loops are placed for the environment
-//! stiffness `K_e` (5 000 N/m on the pantograph, 10 000 on the Panda table); see the
-//! constructors [`BaselineParams::pantograph`] and [`BaselineParams::panda`] for the numbers.
+//! The position loop of admittance, switching and parallel control gets the **same error
+//! dynamics as the UMC in free motion**: the UMC's `ė + C e = σ`, `σ̇ = −K σ` has poles `−C`
+//! and `−K`, so `K_p = C K` and `K_d = C + K` (pantograph: 75 000 1/s² and 650 1/s; Panda:
+//! 8 000 and 420). The DOB bandwidth is the UMC's (500 rad/s pantograph, 600 Panda). Every
+//! other gain (the force loops, the admittance, the impedance stiffness and damping, the
+//! switching threshold) is the best point of a stated grid on the nominal case, by the rule of
+//! [`crate::baseline_tuning`] (smallest force error with free motion ≤ 1 mm and torque chatter
+//! ≤ 2 × the UMC's), then held fixed under every fault; see the constructors
+//! [`BaselineParams::pantograph`] and [`BaselineParams::panda`] for the numbers.
 //!
 //! Allocation: every buffer is sized in [`Baseline::new`]; the tick's own code allocates only
 //! on the first tick (the posture copy). Measured with a counting allocator: on the
@@ -141,31 +144,37 @@ pub struct BaselineParams {
 
 impl BaselineParams {
     /// The pantograph tuning (Exp-1..3, 5 kHz, `K_e` = 5 000 N/m, `D_e` = 17 N·s/m), force
-    /// axis y:
+    /// axis y. The force-loop gains are the choices of the stated grids of
+    /// [`crate::baseline_tuning`] on Exp-1 (F/T sensor; the smallest force error with free
+    /// motion ≤ 1 mm and torque chatter ≤ 2 × the UMC's; `cargo run --release -p ucm-robots
+    /// --example tune_baselines`); the numbers in brackets are Exp-1's force error of the
+    /// previous default and of the choice:
     ///
-    /// * `K_p = C K = 150 · 500 = 75 000` 1/s², `K_d = C + K = 650` 1/s, DOB 500 rad/s, the
+    /// * position loop (admittance, switching, parallel): `K_p = C K = 150 · 500 = 75 000`
+    ///   1/s², `K_d = C + K = 650` 1/s (the UMC's free-motion poles), DOB 500 rad/s, the
     ///   velocity estimate's 2 000 rad/s, torque limit 1.70 N·m (the drive's peak);
+    /// * impedance: `K_p,i = ω_i²`, `K_d,i = 2 ζ ω_i` (times `Λ_ii(q_0)` in the law), ω = 100
+    ///   rad/s on x, ω_f = 30 rad/s on the force axis y, ζ = 0.7: `K_p = (10 000, 900)` 1/s²,
+    ///   `K_d = (140, 42)` 1/s. It has no force feedback; a soft force axis is its only way to
+    ///   press the reference's penetration into a force near the reference (6.83 → 1.80). The
+    ///   previous default, the position loop's 75 000 / 650 on both axes, pressed the torque
+    ///   limit into the wall;
     /// * switching force mode: with a perfect inner loop `ẍ = a` and `F = K_e δ` the
     ///   characteristic polynomial is `s³ + k_v s² + k_fp K_e s + k_fi K_e`; a triple pole at
-    ///   ω_f gives `k_v = 3ω_f`, `k_fp = 3ω_f²/K_e`, `k_fi = ω_f³/K_e`. ω_f = 200 rad/s
-    ///   (DOB/2.5): `k_v = 600` 1/s, `k_fp = 24` m/s²/N, `k_fi = 1 600` m/s²/(N·s). Measured
-    ///   on Exp-1/2/3 (force error): ω_f = 60: 0.019/0.32/0.37; 100: 0.014/0.12/0.14;
-    ///   200: 0.006/0.030/0.115; 300: 0.009/–/0.061 with 1.7 × the torque chatter;
-    /// * parallel: `k_fp = 5` m/s²/N, `k_fi = 50 000` m/s²/(N·s). The placement of the
-    ///   switching case (`k_fi K_e < K_d (K_p + k_fp K_e)`) gave `k_fi` ≈ 4 000 and a force
-    ///   error of 0.81 on Exp-1: the reference keeps moving into the wall, a ramp the
-    ///   integral can only follow with an error `K_p ẋ_ref / k_fi`. Sweep on Exp-1 (force
-    ///   error): `k_fi` = 2 000: 2.7; 8 000: 0.45; 15 000: 0.24; 50 000: 0.073; 100 000: 0.050;
-    ///   200 000: diverges. 50 000 keeps a gain margin of 4;
-    /// * admittance: `D_a = K_a = 5` (N·s/m, N/m; small, because in contact the force error is
-    ///   `M_a ẍ_ref + D_a ẋ_ref + K_a (x_ref − x_surface)`, the reference moving into the
-    ///   surface at up to 0.11 m/s), `M_a` such that the contact mode
-    ///   `M_a s² + (D_a + D_e) s + K_e` has ζ = 0.7: `M_a = ((D_a + D_e)/1.4)²/K_e = 0.05` kg
-    ///   (316 rad/s). Sweep on Exp-1 (free error, force error): (2 kg, 123, 50): 45 mm, 6.3;
-    ///   (0.5, 10, 10): 4.2 mm, 0.50; (0.2, 5, 5): 3.4 mm, 0.25; (0.05, 5, 5): 0.83 mm, 0.26;
-    ///   (0.02, 1, 1): 0.05 but chattering (total variation 4 300 N·m/s);
-    /// * thresholds 25 % / 10 % of the force reference (0.5 N / 0.2 N at 2 N: 10σ and 4σ of
-    ///   the sensor noise).
+    ///   ω_f gives `k_v = 3ω_f`, `k_fp = 3ω_f²/K_e`, `k_fi = ω_f³/K_e`. ω_f = 200 rad/s:
+    ///   `k_v = 600` 1/s, `k_fp = 24` m/s²/N, `k_fi = 1 600` m/s²/(N·s); contact detected at
+    ///   50 % of the reference, released at 20 % (0.0056 → 0.0056, the tie broken by the free
+    ///   motion error: 40 → 35 µm);
+    /// * parallel: `k_fp = 20` m/s²/N, `k_fi = 100 000` m/s²/(N·s) (0.073 → 0.043). The choice
+    ///   sits next to divergent grid points (`k_fi = 100 000` diverges with `k_fp ≤ 1`,
+    ///   `150 000` with `k_fp ≤ 10`): the rule asks for no margin, and the robustness table
+    ///   shows what that costs;
+    /// * admittance: `M_a = 0.02` kg, `D_a = 2` N·s/m, `K_a = 5` N/m (0.26 → 0.14). In contact
+    ///   its force error is `M_a ẍ_ref + D_a ẋ_ref + K_a (x_ref − x_surface)`, the reference
+    ///   moving into the surface at up to 0.11 m/s: small `D_a`, `K_a` win, and `M_a` is held
+    ///   up by the chatter limit (`M_a = 0.02`, `D_a = 1` chatters);
+    /// * thresholds (admittance, parallel) 25 % / 10 % of the force reference (0.5 N / 0.2 N at
+    ///   2 N: 10σ and 4σ of the sensor noise).
     pub fn pantograph(kind: BaselineKind, torque_limit: f64) -> Self {
         Self {
             kind,
@@ -182,8 +191,8 @@ impl BaselineParams {
             kf_i: 1600.0,
             kf_v: 600.0,
             integral_leak: 20.0,
-            adm_mass: 0.05,
-            adm_damping: 5.0,
+            adm_mass: 0.02,
+            adm_damping: 2.0,
             adm_stiffness: 5.0,
             posture: None,
             posture_kp: 25.0,
@@ -194,22 +203,44 @@ impl BaselineParams {
     }
 
     fn with_kind_defaults(mut self) -> Self {
-        if self.kind == BaselineKind::Parallel {
-            self.kf_p = 5.0;
-            self.kf_i = 50_000.0;
+        match self.kind {
+            BaselineKind::Impedance => {
+                self.kp = vec![10_000.0, 900.0];
+                self.kd = vec![140.0, 42.0];
+            }
+            BaselineKind::Switching => {
+                self.on_fraction = 0.5;
+                self.off_fraction = 0.2;
+            }
+            BaselineKind::Parallel => {
+                self.kf_p = 20.0;
+                self.kf_i = 100_000.0;
+            }
+            BaselineKind::Admittance => {}
         }
         self
     }
 
-    /// The Panda table tuning (1 kHz, `K_e` = 10 000 N/m, `D_e` = 100 N·s/m), force axis z:
-    /// `K_p = C K = 20 · 400 = 8 000` 1/s², `K_d = 420` 1/s (the UMC's `C = 20`, `K = 400`),
-    /// DOB 600 rad/s, velocity estimate 2 000 rad/s, posture 25 / 10 (the UMC's);
-    /// switching: triple pole at ω_f = 80 rad/s: `k_v = 240`, `k_fp = 1.92`, `k_fi = 51.2`
-    /// (ω_f = 40: force error 0.012, 80: 0.011); parallel `k_fp = 1`, `k_fi = 5 000`
-    /// (sweep: `k_fi` = 100: 0.18, 1 000: 0.031, 5 000: 0.018, 20 000: 0.55, oscillating;
-    /// gain margin 4 as on the pantograph); admittance by the pantograph's rule: `D_a = K_a = 5`,
-    /// `M_a = ((5 + 100)/1.4)²/10 000 = 0.56` kg (the analytic 25 rad/s placement
-    /// `M_a = 16`, `D_a = 460`, `K_a = 100` gave 0.91).
+    /// The Panda table tuning (1 kHz, `K_e` = 10 000 N/m, `D_e` = 100 N·s/m), force axis z.
+    /// Force-loop gains and the impedance gains are the choices of the stated grids of
+    /// [`crate::baseline_tuning`] on `panda_table` (same rule as the pantograph's; numbers in
+    /// brackets: force error of the previous default and of the choice):
+    ///
+    /// * position loop: `K_p = C K = 20 · 400 = 8 000` 1/s², `K_d = 420` 1/s (the UMC's
+    ///   `C = 20`, `K = 400`), DOB 600 rad/s, velocity estimate 2 000 rad/s, posture 25 / 10
+    ///   (the UMC's);
+    /// * impedance ([`PANDA_IMPEDANCE`]): ω = 40 rad/s on x, y and the rotations, ω_f = 30 rad/s
+    ///   on z, ζ = 0.7 (`K_p,i = ω_i²`, `K_d,i = 2ζω_i`, times `Λ_ii(q_0)`) (38 → 4.4, peak
+    ///   191 → 6.0, free-motion error 0.51 m → 0.69 mm). The previous default, the position
+    ///   loop's 8 000 / 420 times `Λ(q_0)`, pressed the 2 cm reference penetration into the
+    ///   table with hundreds of newtons and bounced. Softer z gains press closer to 10 N
+    ///   (ω_f = 10: 0.21) but miss the 1 mm free-motion limit (3.0 mm);
+    /// * switching: triple pole at ω_f = 80 rad/s: `k_v = 240`, `k_fp = 1.92`, `k_fi = 51.2`
+    ///   (unchanged: the grid's best);
+    /// * parallel: `k_fp = 2`, `k_fi = 5 000` (0.0183 → 0.0179);
+    /// * admittance: `M_a = 0.56` kg, `D_a = 2` N·s/m, `K_a = 0` (0.026 → 0.021). With
+    ///   `K_a = 0` the offset δ is not pulled back after release: the free-motion error rises
+    ///   from 0.17 mm to 0.48 mm, inside the rule's 1 mm.
     pub fn panda(kind: BaselineKind, torque_limit: &[f64]) -> Self {
         let mut p = Self {
             kind,
@@ -227,20 +258,32 @@ impl BaselineParams {
             kf_v: 240.0,
             integral_leak: 20.0,
             adm_mass: 0.56,
-            adm_damping: 5.0,
-            adm_stiffness: 5.0,
+            adm_damping: 2.0,
+            adm_stiffness: 0.0,
             posture: None,
             posture_kp: 25.0,
             posture_kd: 10.0,
             singularity_damping: 1e-6,
         };
-        if kind == BaselineKind::Parallel {
-            p.kf_p = 1.0;
-            p.kf_i = 5000.0;
+        match kind {
+            BaselineKind::Parallel => {
+                p.kf_p = 2.0;
+                p.kf_i = 5000.0;
+            }
+            BaselineKind::Impedance => {
+                let (w, w_f, zeta) = PANDA_IMPEDANCE;
+                crate::baseline_tuning::impedance_gains(&mut p, w, w_f, zeta, 2);
+            }
+            BaselineKind::Switching | BaselineKind::Admittance => {}
         }
         p
     }
 }
+
+/// The impedance gains of the URDF arms (`ω`, `ω_f`, `ζ`: rad/s on every task axis but the
+/// force axis, rad/s on the force axis, damping ratio), chosen by the grid of
+/// [`crate::baseline_tuning`] on `panda_table` ([`BaselineParams::panda`]).
+pub const PANDA_IMPEDANCE: (f64, f64, f64) = (40.0, 30.0, 0.7);
 
 /// A baseline controller on kinematics `K`, with nominal inertia `I` and torque model `T`
 /// (gravity, Coriolis, friction: used to seed the DOB and as the impedance controller's
@@ -617,18 +660,69 @@ impl Work {
 pub type PantographBaseline =
     Baseline<ucm_kinematics::Pantograph, crate::sim::ModelInertia, crate::sim::NominalTorque>;
 
-/// Builds [`PantographBaseline`] of `kind` for `scenario`'s plant.
+/// Builds [`PantographBaseline`] of `kind` for `scenario`'s plant, with the exact model
+/// (nominal inertia and friction × 1) and the default tuning.
 pub fn pantograph_baseline(
     kind: BaselineKind,
     scenario: &crate::scenario::Scenario,
 ) -> (PantographBaseline, Vec<f64>) {
+    pantograph_baseline_with(kind, scenario, &ModelError::default(), |_| {})
+}
+
+/// How wrong a baseline's model of the robot is: the same faults the UMC gets from
+/// `ScenarioOptions::inertia_scale` and `ScenarioOptions::friction_scale`, so that a
+/// robustness comparison puts every controller on the same wrong model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModelError {
+    /// Nominal inertia `A_n = S · M(q)`, dimensionless. Default 1.
+    pub inertia_scale: f64,
+    /// Scale of the nominal friction model against the plant's (0: none), dimensionless.
+    /// Default 1.
+    pub friction_scale: f64,
+}
+
+impl Default for ModelError {
+    fn default() -> Self {
+        Self {
+            inertia_scale: 1.0,
+            friction_scale: 1.0,
+        }
+    }
+}
+
+impl ModelError {
+    /// The model error of a scenario run's options (its `inertia_scale`, `friction_scale`).
+    pub fn of(opts: &crate::scenario::ScenarioOptions) -> Self {
+        Self {
+            inertia_scale: opts.inertia_scale,
+            friction_scale: opts.friction_scale,
+        }
+    }
+}
+
+/// [`pantograph_baseline`] with a wrong model (`model`: the nominal inertia, and the
+/// Coriolis and friction terms of the torque model, scaled as for the UMC) and the default
+/// parameters edited by `edit` before construction (tuning grids).
+///
+/// # Panics
+/// If `edit` leaves a per-axis or per-joint vector of the wrong length ([`Baseline::new`]).
+#[track_caller]
+pub fn pantograph_baseline_with(
+    kind: BaselineKind,
+    scenario: &crate::scenario::Scenario,
+    model: &ModelError,
+    edit: impl FnOnce(&mut BaselineParams),
+) -> (PantographBaseline, Vec<f64>) {
     let plant = crate::pantograph::PantographPlant::new(scenario.plant);
     let lim = plant.params.motor.peak_output_torque();
-    let params = BaselineParams::pantograph(kind, lim);
+    let mut params = BaselineParams::pantograph(kind, lim);
+    edit(&mut params);
+    let mut torque = crate::sim::NominalTorque::new(plant, model.inertia_scale, true);
+    torque.friction_scale = model.friction_scale;
     let ctrl = Baseline::new(
         ucm_kinematics::Pantograph::default(),
-        crate::sim::ModelInertia::new(plant, 1.0),
-        crate::sim::NominalTorque::new(plant, 1.0, true),
+        crate::sim::ModelInertia::new(plant, model.inertia_scale),
+        torque,
         params,
     );
     (ctrl, vec![lim; 2])
@@ -676,6 +770,10 @@ pub fn arm_baseline_with(
     let mut p = BaselineParams::panda(kind, &umc.torque_limit);
     p.kp = vec![umc.c[0] * umc.k[0]; m];
     p.kd = vec![umc.c[0] + umc.k[0]; m];
+    if kind == BaselineKind::Impedance {
+        let (w, w_f, zeta) = PANDA_IMPEDANCE;
+        crate::baseline_tuning::impedance_gains(&mut p, w, w_f, zeta, s.force_axis);
+    }
     p.dob_bandwidth = umc.dob_bandwidth.clone();
     p.force_axes = (0..m).map(|i| i == s.force_axis).collect();
     p.posture = Some(s.q0.clone());

@@ -15,6 +15,7 @@
 //! * [`baselines`]: impedance, admittance, switching and parallel force/position control for comparison.
 
 pub mod arm;
+pub mod baseline_tuning;
 pub mod baselines;
 pub mod environment;
 pub mod math;
@@ -22,6 +23,7 @@ pub mod metrics;
 pub mod output;
 pub mod pantograph;
 pub mod record;
+pub mod robust_table;
 pub mod scenario;
 pub mod sensors;
 pub mod sim;
