@@ -1,6 +1,6 @@
 //! Fair tuning of the four baselines (`ucm_robots::baseline_tuning`): every point of each
 //! stated grid run on the nominal case, the scores printed, the choice marked. Pantograph:
-//! Exp-1 with the F/T sensor model; Panda: the `panda_table` task.
+//! the worst of Exp-1..3 with the F/T sensor model; Panda: the `panda_table` task.
 //!
 //! ```text
 //! cargo run --release -p ucm-robots --example tune_baselines [-- --robot pantograph|panda]
@@ -30,15 +30,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let mut summary = Vec::new();
     for robot in robots {
-        let (exp1, panda) = (Scenario::exp1(), ArmScenario::panda_table());
+        let exps = [Scenario::exp1(), Scenario::exp2(), Scenario::exp3()];
+        let panda = ArmScenario::panda_table();
         let (sopts, aopts) = (ScenarioOptions::default(), ArmOptions::default());
         let umc = match robot {
-            Robot::Pantograph => Score::of(&run_scenario(&exp1, &sopts)?),
+            Robot::Pantograph => {
+                let runs: Result<Vec<Score>, _> = exps
+                    .iter()
+                    .map(|e| run_scenario(e, &sopts).map(|r| Score::of(&r)))
+                    .collect();
+                Score::worst(&runs?)
+            }
             Robot::Panda => Score::of(&run_arm_scenario(&panda, &aopts)?),
         };
         let criteria = Criteria::with_umc_chatter(umc.chatter);
         println!(
-            "## {robot:?}: UMC (sensor) force {:.4}, free {:.3e} m, chatter {:.0} N·m/s; \
+            "## {robot:?} (pantograph: worst of Exp-1..3): UMC (sensor) force {:.4}, free {:.3e} m, chatter {:.0} N·m/s; \
              admissible: free ≤ {:.0e} m, chatter ≤ {:.0} N·m/s\n",
             umc.force, umc.free, umc.chatter, criteria.max_free_m, criteria.max_chatter
         );
@@ -46,20 +53,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let points = grid(kind, robot);
             let mut scores = Vec::with_capacity(points.len());
             for c in &points {
-                let rec = match robot {
+                let score = match robot {
                     Robot::Pantograph => {
-                        let (mut ctrl, lim) =
-                            pantograph_baseline_with(kind, &exp1, &ModelError::default(), |p| {
-                                (c.edit)(p)
-                            });
-                        run_with(&exp1, &sopts, &mut ctrl, &lim)?
+                        let mut runs = Vec::with_capacity(exps.len());
+                        for e in &exps {
+                            let (mut ctrl, lim) =
+                                pantograph_baseline_with(kind, e, &ModelError::default(), |p| {
+                                    (c.edit)(p)
+                                });
+                            runs.push(Score::of(&run_with(e, &sopts, &mut ctrl, &lim)?));
+                        }
+                        Score::worst(&runs)
                     }
                     Robot::Panda => {
                         let mut ctrl = arm_baseline_with(kind, &panda, |p| (c.edit)(p))?;
-                        run_arm_with(&panda, &aopts, ctrl.as_mut())?
+                        Score::of(&run_arm_with(&panda, &aopts, ctrl.as_mut())?)
                     }
                 };
-                scores.push(Score::of(&rec));
+                scores.push(score);
             }
             let chosen = select(&scores, &criteria);
             println!("### {robot:?} {}\n", kind.name());

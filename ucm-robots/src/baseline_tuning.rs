@@ -8,13 +8,15 @@
 //!
 //! # The rule
 //!
-//! Objective: `force_rms_error_rel` (`docs/metrics.md`) on the nominal run (Exp-1 with the
-//! F/T sensor model for the pantograph; the `panda_table` task for the Panda). A point is
-//! **admissible** when the run did not diverge, no tick faulted, the force error is finite,
-//! `free_rms_position_error_m` ≤ [`Criteria::max_free_m`] (1 mm: a force controller that gives
-//! up position tracking to win on force is not what a user wants) and `chatter_tv_per_s` ≤
-//! [`Criteria::max_chatter`] (twice the UMC's own, measured on the same case with the same
-//! sensor: gains that a real drive would not tolerate are not a fair win). Among the admissible
+//! Objective: `force_rms_error_rel` (`docs/metrics.md`) on the nominal case: for the
+//! pantograph the worst of Exp-1, Exp-2 and Exp-3 with the F/T sensor model ([`Score::worst`]:
+//! gains tuned on Exp-1 alone chattered and lost the free motion on Exp-2 and Exp-3); for the
+//! Panda the `panda_table` task. A point is **admissible** when no run diverged, no tick
+//! faulted, the force error is finite, `free_rms_position_error_m` ≤ [`Criteria::max_free_m`]
+//! (1 mm: a force controller that gives up position tracking to win on force is not what a
+//! user wants) and `chatter_tv_per_s` ≤ [`Criteria::max_chatter`] (twice the UMC's own, the
+//! largest over the same runs with the same sensor: gains that a real drive would not tolerate
+//! are not a fair win). Among the admissible
 //! points the one with the smallest force error wins; points within 1 % of it
 //! ([`TIE_FRACTION`]) are tied, and the tie goes to the smallest free-motion error. Every grid
 //! contains the current default, so the choice can only improve on it.
@@ -79,6 +81,32 @@ impl Score {
             chatter: m("chatter_tv_per_s"),
             diverged: f("diverged"),
             faulted: f("faulted"),
+        }
+    }
+
+    /// The worst of several runs of one point (Exp-1..3): the largest force error, peak,
+    /// free-motion error and chatter, diverged or faulted if any run was. `NaN` if `runs` is
+    /// empty.
+    pub fn worst(runs: &[Score]) -> Self {
+        let max = |f: fn(&Score) -> f64| {
+            runs.iter()
+                .map(f)
+                .fold(None, |a: Option<f64>, v| {
+                    Some(match a {
+                        None => v,
+                        Some(a) if v.is_nan() || a.is_nan() => f64::NAN,
+                        Some(a) => a.max(v),
+                    })
+                })
+                .unwrap_or(f64::NAN)
+        };
+        Self {
+            force: max(|s| s.force),
+            peak: max(|s| s.peak),
+            free: max(|s| s.free),
+            chatter: max(|s| s.chatter),
+            diverged: runs.is_empty() || runs.iter().any(|s| s.diverged),
+            faulted: runs.iter().any(|s| s.faulted),
         }
     }
 
@@ -232,7 +260,9 @@ pub fn grid(kind: BaselineKind, robot: Robot) -> Vec<Candidate> {
         }
         (BaselineKind::Switching, r) => {
             let ws: &[f64] = match r {
-                Robot::Pantograph => &[60.0, 100.0, 150.0, 200.0, 250.0, 300.0, 400.0],
+                Robot::Pantograph => {
+                    &[60.0, 100.0, 150.0, 200.0, 250.0, 300.0, 400.0, 500.0, 600.0]
+                }
                 Robot::Panda => &[20.0, 40.0, 80.0, 120.0, 160.0],
             };
             for &w in ws {
@@ -301,7 +331,22 @@ mod tests {
     }
 
     #[test]
-    fn every_grid_starts_with_the_previous_default() {
+    fn worst_takes_the_largest_of_each_metric_and_any_flag() {
+        let mut b = s(0.05, 1e-5);
+        b.faulted = true;
+        let w = Score::worst(&[s(0.1, 1e-5), b, s(0.02, 3e-4)]);
+        assert_eq!((w.force, w.free), (0.1, 3e-4));
+        assert!(w.faulted && !w.diverged);
+        assert!(
+            Score::worst(&[s(f64::NAN, 1e-5), s(0.1, 1e-5)])
+                .force
+                .is_nan()
+        );
+        assert!(Score::worst(&[]).diverged);
+    }
+
+    #[test]
+    fn every_grid_starts_with_the_current_default() {
         for robot in [Robot::Pantograph, Robot::Panda] {
             for kind in BaselineKind::all() {
                 let g = grid(kind, robot);

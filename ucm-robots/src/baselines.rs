@@ -145,34 +145,36 @@ pub struct BaselineParams {
 impl BaselineParams {
     /// The pantograph tuning (Exp-1..3, 5 kHz, `K_e` = 5 000 N/m, `D_e` = 17 N·s/m), force
     /// axis y. The force-loop gains are the choices of the stated grids of
-    /// [`crate::baseline_tuning`] on Exp-1 (F/T sensor; the smallest force error with free
-    /// motion ≤ 1 mm and torque chatter ≤ 2 × the UMC's; `cargo run --release -p ucm-robots
-    /// --example tune_baselines`); the numbers in brackets are Exp-1's force error of the
-    /// previous default and of the choice:
+    /// [`crate::baseline_tuning`] on the worst of Exp-1..3 (F/T sensor; the smallest force
+    /// error with free motion ≤ 1 mm and torque chatter ≤ 2 × the UMC's; `cargo run --release
+    /// -p ucm-robots --example tune_baselines`); the numbers in brackets are the worst force
+    /// error over Exp-1..3 of the previous default and of the choice:
     ///
     /// * position loop (admittance, switching, parallel): `K_p = C K = 150 · 500 = 75 000`
     ///   1/s², `K_d = C + K = 650` 1/s (the UMC's free-motion poles), DOB 500 rad/s, the
     ///   velocity estimate's 2 000 rad/s, torque limit 1.70 N·m (the drive's peak);
     /// * impedance: `K_p,i = ω_i²`, `K_d,i = 2 ζ ω_i` (times `Λ_ii(q_0)` in the law), ω = 100
     ///   rad/s on x, ω_f = 30 rad/s on the force axis y, ζ = 0.7: `K_p = (10 000, 900)` 1/s²,
-    ///   `K_d = (140, 42)` 1/s. It has no force feedback; a soft force axis is its only way to
-    ///   press the reference's penetration into a force near the reference (6.83 → 1.80). The
-    ///   previous default, the position loop's 75 000 / 650 on both axes, pressed the torque
-    ///   limit into the wall;
+    ///   `K_d = (140, 42)` 1/s (6.83 → 1.80, Exp-1). It has no force feedback; a soft force
+    ///   axis is its only way to turn the reference's penetration into a force near the
+    ///   reference, and the 1 mm free-motion limit stops it there (ω_f = 15: 0.47 with 3.5 mm).
+    ///   The previous default, the position loop's 75 000 / 650 on both axes, pressed the
+    ///   torque limit into the wall;
     /// * switching force mode: with a perfect inner loop `ẍ = a` and `F = K_e δ` the
     ///   characteristic polynomial is `s³ + k_v s² + k_fp K_e s + k_fi K_e`; a triple pole at
-    ///   ω_f gives `k_v = 3ω_f`, `k_fp = 3ω_f²/K_e`, `k_fi = ω_f³/K_e`. ω_f = 200 rad/s:
-    ///   `k_v = 600` 1/s, `k_fp = 24` m/s²/N, `k_fi = 1 600` m/s²/(N·s); contact detected at
-    ///   50 % of the reference, released at 20 % (0.0056 → 0.0056, the tie broken by the free
-    ///   motion error: 40 → 35 µm);
-    /// * parallel: `k_fp = 20` m/s²/N, `k_fi = 100 000` m/s²/(N·s) (0.073 → 0.043). The choice
+    ///   ω_f gives `k_v = 3ω_f`, `k_fp = 3ω_f²/K_e`, `k_fi = ω_f³/K_e`
+    ///   ([`crate::baseline_tuning::switching_gains`]). ω_f = 500 rad/s: `k_v = 1 500` 1/s,
+    ///   `k_fp = 150` m/s²/N, `k_fi = 25 000` m/s²/(N·s); contact detected at 50 % of the
+    ///   reference, released at 20 % (0.115 → 0.030, Exp-3 the worst; ω_f = 600 is better
+    ///   still, 0.026, but chatters beyond the limit);
+    /// * parallel: `k_fp = 20` m/s²/N, `k_fi = 100 000` m/s²/(N·s) (0.083 → 0.045). The choice
     ///   sits next to divergent grid points (`k_fi = 100 000` diverges with `k_fp ≤ 1`,
     ///   `150 000` with `k_fp ≤ 10`): the rule asks for no margin, and the robustness table
     ///   shows what that costs;
-    /// * admittance: `M_a = 0.02` kg, `D_a = 2` N·s/m, `K_a = 5` N/m (0.26 → 0.14). In contact
-    ///   its force error is `M_a ẍ_ref + D_a ẋ_ref + K_a (x_ref − x_surface)`, the reference
-    ///   moving into the surface at up to 0.11 m/s: small `D_a`, `K_a` win, and `M_a` is held
-    ///   up by the chatter limit (`M_a = 0.02`, `D_a = 1` chatters);
+    /// * admittance: `M_a = 0.02` kg, `D_a = 5` N·s/m, `K_a = 5` N/m (0.29, Exp-2 the worst;
+    ///   the previous `M_a = 0.05` lost the free motion on Exp-2). In contact its force error
+    ///   is `M_a ẍ_ref + D_a ẋ_ref + K_a (x_ref − x_surface)`, the reference moving into the
+    ///   surface at up to 0.11 m/s: small `D_a`, `K_a` win until the chatter limit;
     /// * thresholds (admittance, parallel) 25 % / 10 % of the force reference (0.5 N / 0.2 N at
     ///   2 N: 10σ and 4σ of the sensor noise).
     pub fn pantograph(kind: BaselineKind, torque_limit: f64) -> Self {
@@ -192,7 +194,7 @@ impl BaselineParams {
             kf_v: 600.0,
             integral_leak: 20.0,
             adm_mass: 0.02,
-            adm_damping: 2.0,
+            adm_damping: 5.0,
             adm_stiffness: 5.0,
             posture: None,
             posture_kp: 25.0,
@@ -209,6 +211,7 @@ impl BaselineParams {
                 self.kd = vec![140.0, 42.0];
             }
             BaselineKind::Switching => {
+                crate::baseline_tuning::switching_gains(&mut self, 500.0, 5_000.0);
                 self.on_fraction = 0.5;
                 self.off_fraction = 0.2;
             }

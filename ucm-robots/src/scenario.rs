@@ -375,6 +375,11 @@ pub const MAX_INERTIA_SCALE: f64 = 100.0;
 pub const MAX_ENCODER_LINES: f64 = 1e9;
 /// Largest F/T sensor noise a run accepts, N (σ; 50 × the largest force reference).
 pub const MAX_FT_NOISE: f64 = 100.0;
+/// Largest measurement delay a run accepts, control periods ([`ScenarioOptions::delay_ticks`]
+/// and the F/T sensor's own `delay_ticks`, each): 1 000 periods are 0.2 s at 5 kHz, far beyond
+/// any loop that still closes; the delay line is allocated at set-up, so a value from the
+/// command line must not size it unchecked.
+pub const MAX_DELAY_TICKS: usize = 1000;
 
 /// Sane bounds: beyond them a run is `diverged` (see `docs/metrics.md`).
 pub mod bounds {
@@ -461,6 +466,16 @@ pub fn run_with<C: TaskController + ?Sized>(
             "record_every",
             opts.record_every as f64,
             opts.record_every > 0,
+        ),
+        (
+            "delay_ticks",
+            opts.delay_ticks as f64,
+            opts.delay_ticks <= MAX_DELAY_TICKS,
+        ),
+        (
+            "sensor.delay_ticks",
+            opts.sensor.delay_ticks as f64,
+            opts.sensor.delay_ticks <= MAX_DELAY_TICKS,
         ),
     ] {
         if !ok {

@@ -8,11 +8,12 @@ use ucm_robots::record::columns as col;
 use ucm_robots::scenario::{Scenario, ScenarioOptions, run_with};
 use ucm_robots::sim::TaskController;
 
-/// Free-motion RMS error bounds on Exp-1, m (measured: impedance 1.8e-5, admittance 8.3e-4,
-/// switching 4.0e-5, parallel 5.0e-5).
+/// Free-motion RMS error bounds on Exp-1, m (measured with the tuned defaults: impedance
+/// 9.9e-4, at the tuning rule's 1 mm limit because its force axis is soft, admittance 2.9e-4,
+/// switching 5.7e-5, parallel 7.2e-5).
 fn free_bound(kind: BaselineKind) -> f64 {
     match kind {
-        BaselineKind::Admittance => 2e-3,
+        BaselineKind::Admittance | BaselineKind::Impedance => 1.2e-3,
         _ => 2e-4,
     }
 }
@@ -56,7 +57,7 @@ fn switching_baseline_detects_contact_and_releases() {
         .filter(|w| w[0] != 0.0 && w[1] == 0.0)
         .count();
     assert!(releases >= 2, "{releases} releases");
-    // Measured 0.006 (the UMC: 0.011).
+    // Measured 0.019 (the UMC: 0.011).
     assert!(rec.metrics["force_rms_error_rel"] < 0.05);
 }
 
