@@ -63,13 +63,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     print_table(panda.name, &runs);
     if let Some(dir) = &out {
         // plot_overlay draws x, y, fx, fy: show the circle's x and the force axis z as "y".
-        // The impedance run at the UMC's stiffness bounces off the table with forces up to
-        // 1.6 kN and would hide the others: it is in the table only.
-        let remapped: Vec<RunRecord> = runs
-            .iter()
-            .filter(|r| r.controller != "impedance")
-            .map(panda_as_planar)
-            .collect();
+        let remapped: Vec<RunRecord> = runs.iter().map(panda_as_planar).collect();
         let recs: Vec<&RunRecord> = remapped.iter().collect();
         let stem = dir.join("compare_panda_table");
         plot_overlay(&recs, &stem)?;

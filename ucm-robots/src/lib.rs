@@ -13,6 +13,10 @@
 //! * [`table`]: the table task of `ucm simulate table` (reference, surface, default `q0`);
 //! * [`validate`]: run options checked before anything is allocated;
 //! * [`baselines`]: impedance, admittance, switching and parallel force/position control for comparison.
+//! * [`baseline_tuning`]: the baselines' stated tuning grids and the rule that picks their
+//!   defaults;
+//! * [`robust_table`]: the robustness table of `docs/results.md` (every controller under the
+//!   same faults).
 
 pub mod arm;
 pub mod baseline_tuning;
