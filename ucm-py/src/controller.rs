@@ -1,11 +1,12 @@
 //! `ucm.Controller`: the universal motion controller on a robot's task.
 
-use numpy::PyArray1;
+use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use ucm_core::{AxisMode, ForceSource, TickInput, TickOutput, Umc, UmcParams, UmcState};
-use ucm_kinematics::{ChainDynamics, ModelInertia, ModelTorque, Pose6, Position3};
+use ucm_kinematics::{Axis, ChainDynamics, ModelInertia, ModelTorque, Pose6, Position3, for_chain};
+use ucm_robots::table::default_q0 as default_q0_of;
 
 use crate::args::{Inf, read_broadcast, read_into, read_scalar};
 use crate::robot::Robot;
@@ -14,43 +15,56 @@ use crate::robot::Robot;
 /// with the DOB's 600 rad/s the free-motion approach of the point-mass test oscillates and
 /// grows, with 2000 it settles: `ucm-py/tests/test_controller.py`).
 pub const DEFAULT_RFOB_BANDWIDTH: f64 = 2000.0;
+/// Default fraction `β` of `A_n q̈` the reaction force observer removes
+/// (`UmcParams::rfob_inertia_fraction`): 1, the exact RFOB, because the controller's nominal
+/// model is the URDF's own `A_n(q)`. ucm_core's default 0.8 (issue 12, a guard against an
+/// over-estimated inertia) feeds `(1 − β) A_n q̈` back as contact force; measured with the
+/// derived gains (`docs/python.md`, "RFOB"), that loop breaks on the Panda in MuJoCo (force
+/// error 15, peak 150 × the reference at β = 0.8 and 0.9) and on the point mass of
+/// `tests/test_controller.py` at 2000 rad/s, while β = 1 holds both to 1e-4.
+pub const DEFAULT_RFOB_INERTIA_FRACTION: f64 = 1.0;
 /// Default `F⁺_ref` on linear task axes, N (`F⁻_ref` is its negative).
 pub const DEFAULT_FORCE: f64 = 10.0;
 /// Default `F⁺_ref` on angular task axes, N·m.
 pub const DEFAULT_TORQUE: f64 = 5.0;
 
-/// The controller's gains for a chain: **the one place where the Python `Controller`'s
-/// default gains are derived.**
+/// The task axes of the two tasks, in the order of the task coordinates.
+const POSITION_AXES: [Axis; 3] = [Axis::X, Axis::Y, Axis::Z];
+/// The six axes of the pose task.
+const POSE_AXES: [Axis; 6] = [Axis::X, Axis::Y, Axis::Z, Axis::Rx, Axis::Ry, Axis::Rz];
+
+/// The controller's default gains for a chain, **derived as `ucm simulate table` derives
+/// them**: the URDF gain rule `ucm_kinematics::for_chain` (ucm-kinematics/src/gains.rs: the
+/// bandwidths from the control rate, the torque limits from the URDF's effort limits, `K`
+/// capped by the task-space inertia at `q0`, `ρ D_en = 1`), the function
+/// `ucm-cli/src/table.rs` calls, on the task's axes (x, y, z; or all six for "pose") at `q0`.
+/// `q0` is the given one or, as the CLI does without `--q0`,
+/// `ucm_robots::table::default_q0` (IK to a point in front of the base).
 ///
-/// Today this is the rule of the URDF arm scenarios of `ucm simulate` (`panda_table`,
-/// `ur5_wall`, `ucm_robots::arm`): gains scaled from the paper's Table 1 for a 1 kHz loop,
-/// `C = 20 /s`, `K = 400 /s`, `g_d = g_σ = 600 rad/s`, `ρ = 0.01 (m/s)/N`, `D_en = 100 N·s/m`
-/// (`ρ D_en = 1`, so `α = I` in both modes), speed-governor bandwidth 200 rad/s, torque limits
-/// from the URDF's effort limits. When `ucm simulate table` (issue 13) derives its gains from
-/// the chain, this function switches to that rule with a one-line change.
-pub fn derived_params(robot: &Robot, task: usize, dt: f64) -> UmcParams {
-    let n = robot.chain.dof();
-    let mut p = UmcParams::new(n, task);
-    p.dt = dt;
-    p.c = vec![20.0; task];
-    p.k = vec![400.0; task];
-    p.dob_bandwidth = vec![600.0; n];
-    p.sigma_bandwidth = vec![600.0; task];
-    p.rho = vec![0.01; task];
-    p.d_en = vec![100.0; task];
-    p.anti_windup.governor_bandwidth = 200.0;
-    p.torque_limit = robot
-        .limits()
-        .iter()
-        .map(|l| {
-            if l.effort.is_finite() && l.effort > 0.0 {
-                l.effort
-            } else {
-                f64::INFINITY
-            }
-        })
-        .collect();
-    p
+/// Returns the gains and the rule's warnings (missing effort limits, capped gains), or the
+/// `ValueError` of a rule that refuses (a task singular at `q0`, a pose task on fewer than 6
+/// joints).
+pub fn derived_params(
+    robot: &Robot,
+    axes: &[Axis],
+    q0: Option<&[f64]>,
+    dt: f64,
+) -> PyResult<(UmcParams, Vec<String>)> {
+    let default_q0;
+    let q0 = match q0 {
+        Some(q) => q,
+        None => {
+            default_q0 = default_q0_of(&robot.chain).map_err(|e| {
+                PyValueError::new_err(format!(
+                    "gain rule: no q0 given and the default q0 (IK) failed: {e}; give q0"
+                ))
+            })?;
+            &default_q0
+        }
+    };
+    let g = for_chain(robot.dynamics()?, &robot.chain, q0, dt, axes)
+        .map_err(|e| PyValueError::new_err(format!("gain rule at q0: {e}")))?;
+    Ok((g.params, g.warnings.iter().map(|w| w.to_string()).collect()))
 }
 
 type Model = (ModelInertia, ModelTorque);
@@ -128,10 +142,12 @@ pub struct Controller {
     default_f_pos: Vec<f64>,
     default_f_neg: Vec<f64>,
     fault: Option<String>,
+    gain_warnings: Vec<String>,
 }
 
 /// Names accepted as keyword overrides, for the error message.
 const OVERRIDES: &str = "c, k, rho, d_en, dob_bandwidth, sigma_bandwidth, rfob_bandwidth, \
+    rfob_inertia_fraction, \
     torque_limit, torque_rate_limit, saturated_speed_limit, governor_bandwidth, \
     soft_start_speed, soft_start_bandwidth, null_space_stiffness, null_space_damping, \
     singularity_damping, safe_damping, f_pos, f_neg";
@@ -149,19 +165,26 @@ impl Controller {
     /// - `task`: "position" (tool position, 3 axes: x, y, z) or "pose" (position and
     ///   orientation, 6 axes; `x_ref` is x, y, z, then a unit quaternion x, y, z, w).
     /// - `dt`: control period, s (default 1e-3, 1 kHz).
-    /// - `q0`: posture of the null-space task, rad (default: q at the first step).
+    /// - `q0`: the configuration the default gains are derived at and the posture of the
+    ///   null-space task, rad (default: the gains at `ucm simulate table`'s default q0, the
+    ///   posture q at the first step).
     /// - `force_source`: "sensor" (pass `force` to every `step`) or "rfob" (the controller's
     ///   reaction force observer; `force` must be None).
     /// - `overrides`: any of the gains (a number, broadcast, or one value per axis/joint):
     ///   `c` 1/s, `k` 1/s, `rho` (m/s)/N, `d_en` N·s/m, `dob_bandwidth` rad/s,
-    ///   `sigma_bandwidth` rad/s, `rfob_bandwidth` rad/s (default 2000), `torque_limit` N·m,
+    ///   `sigma_bandwidth` rad/s, `rfob_bandwidth` rad/s (default 2000),
+    ///   `rfob_inertia_fraction` (β in (0, 1], default 1: the URDF model is exact; lower it
+    ///   only for an over-estimated inertia, see `DEFAULT_RFOB_INERTIA_FRACTION`),
+    ///   `torque_limit` N·m,
     ///   `torque_rate_limit` N·m/s, `saturated_speed_limit` m/s, `governor_bandwidth` rad/s,
     ///   `soft_start_speed` m/s, `soft_start_bandwidth` rad/s, `null_space_stiffness` 1/s²,
     ///   `null_space_damping` 1/s, `singularity_damping`, `safe_damping` 1/s; and the default
     ///   force references of `step`: `f_pos` N (> 0, default 10 N, 5 N·m on angular axes),
     ///   `f_neg` N (< 0, default −f_pos).
     ///
-    /// Defaults: `derived_params` (the rule of the URDF arm scenarios of `ucm simulate`).
+    /// Defaults: `derived_params`, the gains `ucm simulate table` derives
+    /// (`ucm_kinematics::for_chain` at `q0`); the overrides are applied on top and the result
+    /// validated (`ValueError("controller parameters: ...")`).
     #[new]
     #[pyo3(signature = (robot, task="position", dt=1e-3, q0=None, force_source="sensor", **overrides))]
     fn new(
@@ -173,9 +196,9 @@ impl Controller {
         overrides: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let n = robot.chain.dof();
-        let (task, m, coords) = match task {
-            "position" => ("position", 3, 3),
-            "pose" => ("pose", 6, 7),
+        let (task, m, coords, axes): (_, _, _, &[Axis]) = match task {
+            "position" => ("position", 3, 3, &POSITION_AXES),
+            "pose" => ("pose", 6, 7, &POSE_AXES),
             other => {
                 return Err(PyValueError::new_err(format!(
                     "task must be \"position\" or \"pose\", got {other:?}"
@@ -196,7 +219,17 @@ impl Controller {
                 )));
             }
         };
-        let mut p = derived_params(&robot, m, dt);
+        let posture = match q0 {
+            Some(q0) => {
+                let mut v = vec![0.0; n];
+                read_into("q0", q0, &mut v)?;
+                Some(v)
+            }
+            None => None,
+        };
+        let (mut p, gain_warnings) = derived_params(&robot, axes, posture.as_deref(), dt)?;
+        p.rfob_inertia_fraction = DEFAULT_RFOB_INERTIA_FRACTION;
+        p.null_space.posture = posture;
         let mut rfob_bandwidth = DEFAULT_RFOB_BANDWIDTH;
         let lin = m.min(3);
         let mut f_pos: Vec<f64> = (0..m)
@@ -209,11 +242,6 @@ impl Controller {
             })
             .collect();
         let mut f_neg: Option<Vec<f64>> = None;
-        if let Some(q0) = q0 {
-            let mut v = vec![0.0; n];
-            read_into("q0", q0, &mut v)?;
-            p.null_space.posture = Some(v);
-        }
         if let Some(kw) = overrides {
             for (key, value) in kw.iter() {
                 let key: String = key.extract()?;
@@ -227,6 +255,9 @@ impl Controller {
                     "dob_bandwidth" => p.dob_bandwidth = read_broadcast(k, v, n, Inf::Allowed)?,
                     "sigma_bandwidth" => p.sigma_bandwidth = read_broadcast(k, v, m, Inf::Allowed)?,
                     "rfob_bandwidth" => rfob_bandwidth = read_scalar(k, v, Inf::Allowed)?,
+                    "rfob_inertia_fraction" => {
+                        p.rfob_inertia_fraction = read_scalar(k, v, Inf::Refused)?
+                    }
                     "torque_limit" => p.torque_limit = read_broadcast(k, v, n, Inf::Allowed)?,
                     "torque_rate_limit" => {
                         p.torque_rate_limit = read_broadcast(k, v, n, Inf::Allowed)?
@@ -306,6 +337,7 @@ impl Controller {
             default_f_pos: f_pos,
             default_f_neg: f_neg,
             fault: None,
+            gain_warnings,
         })
     }
 
@@ -321,10 +353,13 @@ impl Controller {
     ///   presses in the positive direction); required with force_source "sensor", must be None
     ///   with "rfob".
     ///
+    /// - `out`: optional writeable float64 array of n values; the torque is written into it
+    ///   and it is returned (no new array per call).
+    ///
     /// Raises `ValueError` naming the argument on a wrong length or a non-finite value. If the
     /// controller itself faults (it never should on valid input), the returned torque is its
     /// finite safe torque and `fault` says why.
-    #[pyo3(signature = (q, qd, x_ref, xd_ref=None, xdd_ref=None, f_pos=None, f_neg=None, force=None))]
+    #[pyo3(signature = (q, qd, x_ref, xd_ref=None, xdd_ref=None, f_pos=None, f_neg=None, force=None, out=None))]
     #[allow(clippy::too_many_arguments)]
     fn step<'py>(
         &mut self,
@@ -337,7 +372,14 @@ impl Controller {
         f_pos: Option<&Bound<'py, PyAny>>,
         f_neg: Option<&Bound<'py, PyAny>>,
         force: Option<&Bound<'py, PyAny>>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        // Check `out` before the tick, so that a bad `out` leaves the controller's state as
+        // it was.
+        let out = match out {
+            Some(o) => Some(writeable_out(o, self.n)?),
+            None => None,
+        };
         read_into("q", q, &mut self.q)?;
         read_into("qd", qd, &mut self.qd)?;
         read_into("x_ref", x_ref, &mut self.x_ref)?;
@@ -381,7 +423,21 @@ impl Controller {
             .step(&input, &mut self.out)
             .err()
             .map(|e| e.to_string());
-        Ok(PyArray1::from_slice(py, &self.out.torque))
+        match out {
+            Some(o) => {
+                // SAFETY: `writeable_out` checked that `o` is a writeable, contiguous float64
+                // array of n values. This thread holds the GIL (abi3: GIL-enabled CPython
+                // only), so no Python code runs while the slice is written, and the slice
+                // does not outlive this block. numpy's borrow tracker is skipped: its cost
+                // is of the order of the copy's.
+                #[allow(unsafe_code)]
+                let dst = unsafe { o.as_slice_mut() }
+                    .map_err(|e| PyValueError::new_err(format!("out: {e}")))?;
+                dst.copy_from_slice(&self.out.torque);
+                Ok(o)
+            }
+            None => Ok(PyArray1::from_slice(py, &self.out.torque)),
+        }
     }
 
     /// Forgets the observers' state; the next `step` starts like the first one.
@@ -410,6 +466,14 @@ impl Controller {
     #[getter]
     fn force<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, &self.out.force)
+    }
+
+    /// What the gain rule (`ucm_kinematics::for_chain`) reported when the default gains were
+    /// derived: joints without an effort limit, `K` lowered by the effort limits (the
+    /// warnings `ucm simulate table` prints).
+    #[getter]
+    fn gain_warnings(&self) -> Vec<String> {
+        self.gain_warnings.clone()
     }
 
     /// Why the last step fell back to the safe torque, or None.
@@ -470,6 +534,7 @@ impl Controller {
         d.set_item("sigma_bandwidth", p.sigma_bandwidth.clone())?;
         if let ForceSource::ReactionObserver { bandwidth } = p.force_source {
             d.set_item("rfob_bandwidth", bandwidth)?;
+            d.set_item("rfob_inertia_fraction", p.rfob_inertia_fraction)?;
         }
         d.set_item("torque_limit", p.torque_limit.clone())?;
         d.set_item("torque_rate_limit", p.torque_rate_limit.clone())?;
@@ -526,6 +591,33 @@ impl Controller {
             self.force_source()
         )
     }
+}
+
+/// `out` as a writeable, contiguous float64 array of `n` values, or the `ValueError` /
+/// `TypeError` saying what it is not.
+fn writeable_out<'py>(o: &Bound<'py, PyAny>, n: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    use numpy::{PyUntypedArrayMethods, npyffi};
+    let a = o.cast::<PyArray1<f64>>().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "out must be a 1-D float64 numpy array of {n} values (e.g. numpy.zeros({n}))"
+        ))
+    })?;
+    if a.len() != n {
+        return Err(PyValueError::new_err(format!(
+            "out has {} values, expected {n}",
+            a.len()
+        )));
+    }
+    // SAFETY: `a` is a live numpy array (checked by the cast above); reading its flags field
+    // through numpy's own accessor does not modify it.
+    #[allow(unsafe_code)]
+    let flags = unsafe { (*npyffi::_PyArray_GET_ITEM_DATA(a.as_array_ptr())).flags };
+    if flags & npyffi::NPY_ARRAY_WRITEABLE == 0 || !a.is_contiguous() {
+        return Err(PyValueError::new_err(
+            "out must be a writeable, contiguous array",
+        ));
+    }
+    Ok(a.clone())
 }
 
 fn opt_into(

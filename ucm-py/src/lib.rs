@@ -6,6 +6,8 @@
 //!   robot's 3-D position or 6-D pose task, one `step` per control period.
 //! - [`simulate::simulate`]: the scenarios of `ucm simulate`, returning the CLI's `--json`
 //!   object as a dict.
+//! - [`metrics::metrics`], [`metrics::table_reference`]: ucm's metrics and the reference of
+//!   `ucm simulate table`, for runs in other simulators (MuJoCo).
 //!
 //! Arrays in and out are numpy `float64` arrays (lists and tuples of numbers are accepted
 //! too). Wrong lengths and non-finite values raise `ValueError` naming the argument; a URDF
@@ -16,6 +18,7 @@ use pyo3::prelude::*;
 
 mod args;
 pub mod controller;
+pub mod metrics;
 pub mod robot;
 pub mod simulate;
 
@@ -33,6 +36,9 @@ fn _ucm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::Robot>()?;
     m.add_class::<controller::Controller>()?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(metrics::metrics, m)?)?;
+    m.add_function(wrap_pyfunction!(metrics::table_reference, m)?)?;
+    m.add("TABLE", metrics::table_constants(m.py())?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

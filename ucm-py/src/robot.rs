@@ -278,6 +278,17 @@ impl Robot {
         ))
     }
 
+    /// The default start configuration of `ucm simulate table` (without `--q0`), rad:
+    /// `ucm_robots::table::default_q0`, IK from the middle of the joint ranges to the point
+    /// `(0.5 r, 0, 0.4 r)` in front of the base (`r` the chain's reach). Raises `ValueError`
+    /// if the IK fails.
+    fn default_q0<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let q = ucm_robots::table::default_q0(&self.chain).map_err(|e| {
+            pyo3::exceptions::PyValueError::new_err(format!("default q0 (IK): {e}"))
+        })?;
+        Ok(PyArray1::from_slice(py, &q))
+    }
+
     /// Task coordinates at `q` for `task` "position" (3: x, y, z in m) or "pose" (7: x, y,
     /// z in m, then the unit quaternion x, y, z, w with w ≥ 0): the `x_ref` layout of
     /// `Controller.step`.

@@ -352,20 +352,7 @@ pub fn simulate<'py>(
     let rec = py
         .detach(move || run(job))
         .map_err(PyRuntimeError::new_err)?;
-    let metrics = PyDict::new(py);
-    for (k, v) in &rec.metrics {
-        if v.is_finite() {
-            metrics.set_item(k, *v)?;
-        } else if *v == f64::INFINITY {
-            // A settle time that is never reached: "never", as in the CLI's JSON.
-            metrics.set_item(k, "never")?;
-        } else {
-            metrics.set_item(k, py.None())?;
-        }
-    }
-    for (k, v) in &rec.flags {
-        metrics.set_item(k, *v)?;
-    }
+    let metrics = crate::metrics::metrics_dict(py, &rec)?;
     let d = PyDict::new(py);
     d.set_item("scenario", &rec.scenario)?;
     d.set_item("controller", &rec.controller)?;

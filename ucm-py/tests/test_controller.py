@@ -36,13 +36,7 @@ def run(force_source, seconds=2.0, dt=1e-3, sub=10):
     return robot, ctrl, q, log
 
 
-@pytest.mark.parametrize("source", [
-    "sensor",
-    # Known regression since the issue-12 merge (RFOB inertia fraction β = 0.8 by default):
-    # the y axis of the free point mass saturates into force mode. Open in issue 14's note.
-    pytest.param("rfob", marks=pytest.mark.xfail(strict=True, reason=(
-        "RFOB with the default inertia fraction 0.8 reads 0.2·A_n·q̈ as force on the free axes"))),
-])
+@pytest.mark.parametrize("source", ["sensor", "rfob"])
 def test_point_mass_presses_the_wall(source):
     robot, ctrl, q, log = run(source)
     t, _, f, mode, used = log[-1]
@@ -75,3 +69,55 @@ def test_point_mass_position_only_without_wall():
     assert ctrl.mode == ["position"] * 3
     d = ctrl.diagnostics()
     assert d["e"].shape == (3,) and np.max(np.abs(d["e"])) < 2e-5
+
+
+def test_rfob_inertia_fraction_below_one_breaks_the_point_mass():
+    """Regression (issue 14): with ucm_core's default β = 0.8 the RFOB reads 0.2·A_n·q̈ as
+    contact force; at the RFOB's 2000 rad/s that one-period loop oscillates on the point mass
+    (period 2) and the free y axis saturates. The Python Controller's default is β = 1."""
+    robot = ucm.Robot.from_urdf_string(POINT_MASS_URDF)
+    assert ucm.Controller(robot, force_source="rfob").params()["rfob_inertia_fraction"] == 1.0
+    ctrl = ucm.Controller(robot, task="position", force_source="rfob", f_pos=2.0,
+                          rfob_inertia_fraction=0.8)
+    q, qd, dt = np.zeros(3), np.zeros(3), 1e-3
+    x_ref = np.array([0.02, 0.01, -0.01])
+    saturated_y = 0
+    for _ in range(500):
+        tau = ctrl.step(q, qd, x_ref)
+        saturated_y += ctrl.mode[1] != "position"
+        for _ in range(10):
+            kin = robot.kinematics(q, qd)
+            f = np.array([wall_force(q[0], qd[0]), 0.0, 0.0])
+            qd = qd + dt / 10 * np.linalg.solve(kin["mass_matrix"], tau - kin["bias"] - f)
+            q = q + dt / 10 * qd
+    assert saturated_y > 50  # the free axis left position mode on many ticks
+    assert q[0] < WALL  # and the robot never reached the wall
+
+
+def test_gains_are_those_of_the_table_rule():
+    """The default gains are ucm_kinematics::for_chain's at q0 (what `ucm simulate table`
+    uses), the overrides on top."""
+    import os
+    from conftest import MODELS
+    robot = ucm.Robot.from_urdf(os.path.join(MODELS, "panda.urdf"), "panda_link0",
+                                "panda_link8")
+    q0 = [0.0, -0.6, 0.0, -2.4, 0.0, 1.8, 0.785]
+    p = ucm.Controller(robot, task="pose", q0=q0).params()
+    # the rate rule at 1 kHz, K capped by the effort limits on some axes (warnings say which)
+    assert p["dob_bandwidth"] == [600.0] * 7 and p["sigma_bandwidth"] == [600.0] * 6
+    assert p["governor_bandwidth"] == 200.0
+    assert p["rho"] == [0.01] * 6 and p["d_en"] == [100.0] * 6
+    assert p["torque_limit"] == [87.0] * 4 + [12.0] * 3
+    assert all(0 < k <= 400.0 for k in p["k"]) and min(p["k"]) < 400.0
+    assert all(c == min(20.0, k / 2) for c, k in zip(p["c"], p["k"]))
+    ctrl = ucm.Controller(robot, task="pose", q0=q0, k=50.0, c=[5.0] * 6)
+    assert ctrl.params()["k"] == [50.0] * 6 and ctrl.params()["c"] == [5.0] * 6
+    assert any("K lowered" in w for w in ctrl.gain_warnings)
+    # without q0: the gains at the table's default q0
+    d = ucm.Controller(robot, task="pose").params()
+    d0 = ucm.Controller(robot, task="pose", q0=robot.default_q0()).params()
+    assert d["k"] == d0["k"]
+    # a pose task on 3 joints: the rule refuses, with its reason
+    pm = ucm.Robot.from_urdf_string(POINT_MASS_URDF)
+    with pytest.raises(ValueError, match="gain rule"):
+        ucm.Controller(pm, task="pose", q0=[0.0, 0.0, 0.0])

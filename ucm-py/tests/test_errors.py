@@ -65,8 +65,11 @@ def test_kinematics_bad_qd(panda):
         panda.kinematics("abc")
 
 
+Q_GOOD = [0.0, -0.6, 0.0, -2.4, 0.0, 1.8, 0.785]
+
+
 def make(panda, **kw):
-    return ucm.Controller(panda, task="pose", q0=np.zeros(7), **kw)
+    return ucm.Controller(panda, task="pose", q0=Q_GOOD, **kw)
 
 
 def good_args(panda):
@@ -135,6 +138,10 @@ def test_constructor_errors(panda):
         ucm.Controller(panda, rho=float("nan"))
     with pytest.raises(ValueError, match=r"controller parameters"):
         ucm.Controller(panda, k=5000.0)  # K dt = 5 > 2
+    with pytest.raises(ValueError, match=r"controller parameters: .*rfob_inertia_fraction"):
+        ucm.Controller(panda, force_source="rfob", rfob_inertia_fraction=1.5)
+    with pytest.raises(ValueError, match=r"gain rule at q0: the task is singular"):
+        ucm.Controller(panda, task="pose", q0=np.zeros(7))  # the arm straight up
 
 
 def test_simulate_errors():
@@ -158,3 +165,47 @@ def test_point_mass_without_dynamics_error():
         robot.kinematics(np.zeros(3))
     with pytest.raises(ucm.UrdfError):
         ucm.Controller(robot)
+
+
+def test_metrics_errors():
+    t = np.arange(4) * 1e-3
+    good = {"x": np.zeros(4), "x_ref": np.zeros(4), "contact": np.zeros(4)}
+    assert "free_rms_position_error_all_m" in ucm.metrics(t, good)
+    with pytest.raises(ValueError, match=r"unknown column 'position_error'"):
+        ucm.metrics(t, {**good, "position_error": np.zeros(4)})
+    with pytest.raises(ValueError, match=r"columns\['x'\] has 3 values, time has 4"):
+        ucm.metrics(t, {**good, "x": np.zeros(3)})
+    with pytest.raises(ValueError, match=r"columns\['tau1'\]\[2\] is not finite"):
+        ucm.metrics(t, {**good, "tau1": np.array([0, 0, np.nan, 0])})
+    with pytest.raises(ValueError, match=r"time must be non-decreasing"):
+        ucm.metrics(t[::-1], good)
+    with pytest.raises(ValueError, match=r"time\[1\] is not finite"):
+        ucm.metrics(np.array([0, np.inf, 2, 3.0]), good)
+
+
+def test_table_reference_errors():
+    with pytest.raises(ValueError, match=r"x0 has 4 values, expected 3"):
+        ucm.table_reference(0.0, np.zeros(4))
+    with pytest.raises(ValueError, match=r"force must be finite and > 0"):
+        ucm.table_reference(0.0, np.zeros(3), -1.0)
+    with pytest.raises(ValueError, match=r"t is not finite"):
+        ucm.table_reference(float("nan"), np.zeros(3))
+
+
+def test_step_out_argument(panda):
+    ctrl = make(panda)
+    out = np.zeros(7)
+    tau = ctrl.step(**good_args(panda), out=out)
+    assert tau is out and np.all(np.isfinite(out)) and np.any(out != 0)
+    ctrl2 = make(panda)
+    np.testing.assert_array_equal(ctrl2.step(**good_args(panda)), out)
+    with pytest.raises(ValueError, match=r"out has 6 values, expected 7"):
+        ctrl.step(**good_args(panda), out=np.zeros(6))
+    with pytest.raises(TypeError, match=r"out must be a 1-D float64 numpy array"):
+        ctrl.step(**good_args(panda), out=[0.0] * 7)
+    ro = np.zeros(7)
+    ro.flags.writeable = False
+    with pytest.raises(ValueError, match=r"out must be a writeable, contiguous array"):
+        ctrl.step(**good_args(panda), out=ro)
+    with pytest.raises(ValueError, match=r"out must be a writeable, contiguous array"):
+        ctrl.step(**good_args(panda), out=np.zeros(14)[::2])

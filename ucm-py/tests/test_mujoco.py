@@ -68,39 +68,49 @@ def test_mesh_elements_with_missing_files_are_dropped_and_listed(tmp_path):
     assert len(dropped) == 2 and "hand.dae" in dropped[0] and "missing.stl" in dropped[1]
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "known regression after this round's merges: the z axis reports force+ (mode +1) where "
-    "pressing down on the table is force- (-1); open in issue 14's note"))
 def test_panda_table_task_runs_in_mujoco():
+    """`ucm simulate table`'s task in MuJoCo: pressing down on the table is force- on z."""
     sys.path.insert(0, os.path.join(REPO, "ucm-py", "examples"))
     import mujoco_table
     for source in ("sensor", "rfob"):
         a = mujoco_table.parse([
             "--urdf", os.path.join(MODELS, "panda.urdf"), "--base", "panda_link0",
-            "--tip", "panda_link8", "--tool-offset", "0,0,0.1",
-            "--q0", "0,-0.6,0,-2.4,0,1.8,0.785", "--force", "5", "--force-source", source])
+            "--tip", "panda_link8", "--q0", "0,-0.6,0,-2.4,0,1.8,0.785", "--force", "5",
+            "--force-source", source])
         rec = mujoco_table.run(a)
         m = rec["metrics"]
-        assert m["diverged"] is False
-        # pressing: the force axis (z) spent the contact phase in force mode
-        mode = rec["columns"]["mode"]
-        t = rec["time"]
-        assert np.all(mode[(t > 1.2) & (t < 3.9)] == -1.0)
-        assert np.all(rec["columns"]["contact"][(t > 1.2) & (t < 3.9)] == 1.0)
+        assert m["diverged"] is False and m["faulted"] is False
+        c, t = rec["columns"], rec["time"]
+        # pressing during the circle: z in force mode on the F⁻ side, in contact
+        press = (t > 1.0) & (t < 3.2)
+        assert np.all(c["mode_z"][press] == -1.0), source
+        assert np.all(c["contact"][press] == 1.0), source
+        # the force the robot exerts on the table points down and holds -5 N
+        assert np.all(np.abs(c["fz"][press] + 5.0) < 0.25), source
+        # x and y track their positions (the circle) while z presses
+        assert np.all(c["mode_x"] == 0.0) and np.all(c["mode_y"] == 0.0), source
         # the bounds of the issue, in MuJoCo
         assert m["force_rms_error_rel"] <= 0.05, (source, m)
         assert m["peak_force_ratio"] <= 2.5, (source, m)
-        # free motion after lift-off, away from the table
-        assert np.all(rec["columns"]["contact"][t > 4.6] == 0.0)
+        assert m["contact_rms_tangential_error_m"] < 1e-3, (source, m)
+        # lifted off: free motion, away from the table
+        assert np.all(c["contact"][t > 4.2] == 0.0) and np.all(c["mode_z"][t > 4.2] == 0.0)
 
 
-def test_example_prints_the_cli_json():
+def test_example_prints_the_json_of_ucm_simulate_table():
+    """mujoco_table.py takes the flags of `ucm simulate table` and prints its JSON shape."""
+    from conftest import run_cli
+    args = ["--urdf", os.path.join(MODELS, "ur5.urdf"), "--base", "base_link", "--tip", "tool0",
+            "--q0", "0,-1.9,1.9,-1.571,-1.571,0", "--force", "5", "--json"]
     out = subprocess.run(
-        [sys.executable, os.path.join(REPO, "ucm-py", "examples", "mujoco_table.py"),
-         "--scenario", "ur5_wall", "--duration", "1.5", "--json"],
+        [sys.executable, os.path.join(REPO, "ucm-py", "examples", "mujoco_table.py"), *args],
         check=True, capture_output=True, text=True)
     obj = json.loads(out.stdout)
-    assert set(obj) == {"scenario", "controller", "force_source", "metrics"}
+    cli = run_cli("simulate", "table", *args)
+    assert set(obj) == set(cli) == {"scenario", "controller", "force_source", "metrics"}
+    assert (obj["scenario"], obj["controller"], obj["force_source"]) == \
+        (cli["scenario"], cli["controller"], cli["force_source"])
+    assert set(obj["metrics"]) == set(cli["metrics"])
     assert obj["metrics"]["diverged"] is False
 
 

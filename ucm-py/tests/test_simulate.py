@@ -31,24 +31,44 @@ def test_exp1_equals_cli(py_kw, cli_args):
     assert py["metrics"]["diverged"] is False
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "ucm.tasks.arm_metrics is a port of the old arm metrics; the one metrics function and "
-    "column vocabulary of issue 10 (fx_ref_pos, mode_x, no position_error column) replaced "
-    "them; open in issue 14's note"))
-def test_record_and_the_python_metrics_equal_rusts():
-    """ucm.tasks.arm_metrics (used for MuJoCo runs) computes ucm's own metrics from ucm's record."""
-    import numpy as np
-    from ucm import tasks
+def test_python_metrics_of_ucms_record_equal_rusts():
+    """ucm.metrics (used for the MuJoCo runs) gives ucm's own metrics on ucm's own record:
+    the same Rust function, fed the record's columns."""
     out = ucm.simulate("ur5_wall", record=True)
-    r = out["record"]
-    cols = {"fx": r["fx"], "fy": r["fy"], "fz": r["fz"], "f_ref": r["fx_ref"], "mode": r["mode"],
-            "contact": r["contact"], "position_error": r["position_error"],
-            "tangential_error": np.zeros_like(r["fx"]),
-            "tau": np.column_stack([r[f"tau{i}"] for i in range(1, 7)])}
-    m = tasks.arm_metrics(r["time"], cols, 0)
-    for k in ("force_rms_error_rel", "peak_force_ratio", "free_rms_position_error_m",
-              "chatter_tv_per_s", "max_abs_torque_nm"):
-        assert math.isclose(m[k], out["metrics"][k], rel_tol=1e-9), (k, m[k], out["metrics"][k])
+    r = dict(out["record"])
+    t = r.pop("time")
+    m = ucm.metrics(t, r, diverged=out["metrics"]["diverged"])
+    same(m, out["metrics"])
+    assert m["force_rms_error_rel"] < 0.05 and m["diverged"] is False
+
+
+def test_table_metrics_of_the_cli_csv_equal_the_cli_json(tmp_path):
+    """`ucm simulate table --out DIR` writes the run's columns; ucm.metrics(table=True) on
+    them prints the metrics `ucm simulate table --json` printed (MuJoCo runs are measured by
+    this same function)."""
+    import csv
+    import glob
+    import os
+    import numpy as np
+    from conftest import MODELS
+    cli = run_cli("simulate", "table", "--urdf", os.path.join(MODELS, "ur5.urdf"), "--base",
+                  "base_link", "--tip", "tool0", "--q0", "0,-1.9,1.9,-1.571,-1.571,0",
+                  "--json", "--out", str(tmp_path))
+    files = glob.glob(str(tmp_path / "*.csv"))
+    assert len(files) == 1, files
+    with open(files[0], newline="") as fh:
+        rows = list(csv.reader(fh))
+    header, data = rows[0], np.array(rows[1:], dtype=float)
+    cols = {h: data[:, i] for i, h in enumerate(header)}
+    t = cols.pop("time") if "time" in cols else cols.pop("t")
+    m = ucm.metrics(t, cols, diverged=cli["metrics"]["diverged"], table=True)
+    assert set(m) == set(cli["metrics"])
+    for k, v in cli["metrics"].items():
+        if isinstance(v, float):
+            # the CSV holds the columns to the digits it prints
+            assert math.isclose(m[k], v, rel_tol=1e-6, abs_tol=1e-12), (k, m[k], v)
+        else:
+            assert m[k] == v, (k, m[k], v)
 
 
 def test_another_robot_on_an_arm_task(tmp_path):

@@ -71,6 +71,10 @@ class Robot:
     ) -> npt.NDArray[np.float64]:
         """Task coordinates at q: (3,) position, or (7,) position and quaternion x, y, z, w
         (w >= 0); the layout of ``Controller.step``'s ``x_ref``."""
+    def default_q0(self) -> npt.NDArray[np.float64]:
+        """The start configuration ``ucm simulate table`` uses without ``--q0``, rad, (n,)
+        (IK to (0.5 r, 0, 0.4 r), r the chain's reach). Raises ``ValueError`` if the IK
+        fails."""
     def inverse_dynamics(
         self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike
     ) -> npt.NDArray[np.float64]:
@@ -80,11 +84,16 @@ class Controller:
     """The universal motion controller (paper (3)-(29)) on a robot's task.
 
     ``task``: "position" (3 axes) or "pose" (6 axes); ``dt``: period, s (default 1e-3);
-    ``q0``: null-space posture, rad (default: q at the first step); ``force_source``:
-    "sensor" (pass ``force`` to ``step``) or "rfob" (reaction force observer).
+    ``q0``: the configuration the default gains are derived at and the null-space posture,
+    rad (default: the gains at :meth:`Robot.default_q0`, the posture q at the first step);
+    ``force_source``: "sensor" (pass ``force`` to ``step``) or "rfob" (reaction force
+    observer). Default gains: those ``ucm simulate table`` derives
+    (``ucm_kinematics::for_chain`` at q0); a rule that refuses (task singular at q0) raises
+    ``ValueError``.
     ``overrides``: gains, a number (broadcast) or one value per axis/joint: ``c`` 1/s,
     ``k`` 1/s, ``rho`` (m/s)/N, ``d_en`` N·s/m, ``dob_bandwidth`` rad/s,
-    ``sigma_bandwidth`` rad/s, ``rfob_bandwidth`` rad/s (default 2000), ``torque_limit`` N·m,
+    ``sigma_bandwidth`` rad/s, ``rfob_bandwidth`` rad/s (default 2000),
+    ``rfob_inertia_fraction`` (β in (0, 1], default 1), ``torque_limit`` N·m,
     ``torque_rate_limit`` N·m/s, ``saturated_speed_limit`` m/s, ``governor_bandwidth`` rad/s,
     ``soft_start_speed`` m/s, ``soft_start_bandwidth`` rad/s, ``null_space_stiffness`` 1/s²,
     ``null_space_damping`` 1/s, ``singularity_damping``, ``safe_damping`` 1/s, and the
@@ -111,8 +120,10 @@ class Controller:
         f_pos: Optional[ArrayLike] = None,
         f_neg: Optional[ArrayLike] = None,
         force: Optional[ArrayLike] = None,
+        out: Optional[npt.NDArray[np.float64]] = None,
     ) -> npt.NDArray[np.float64]:
-        """One period: joint torque T of (4), N·m, (n,). ``q`` rad, ``qd`` rad/s (n);
+        """One period: joint torque T of (4), N·m, (n,), written into ``out`` (a writeable
+        float64 array of n values, returned) when given. ``q`` rad, ``qd`` rad/s (n);
         ``x_ref`` (3 or 7), ``xd_ref`` m/s, ``xdd_ref`` m/s² (m; default zeros); ``f_pos`` > 0,
         ``f_neg`` < 0 N (m; default the controller's); ``force`` N (m), the force the robot
         exerts: required with "sensor", None with "rfob". Raises ``ValueError`` naming the
@@ -140,6 +151,9 @@ class Controller:
     def force_source(self) -> str: ...
     @property
     def dt(self) -> float: ...
+    @property
+    def gain_warnings(self) -> list[str]:
+        """What the gain rule reported (joints without effort limits, K capped)."""
     def params(self) -> dict[str, Any]:
         """The gains in use."""
     def diagnostics(self) -> dict[str, Any]:
@@ -155,3 +169,27 @@ def simulate(scenario: str, **options: Any) -> dict[str, Any]:
     table1; the arm scenarios take seed and ft_noise only). Extras: another robot on an arm
     task (``urdf`` path, ``base``, ``tip``, ``q0`` rad, ``tool_z`` m) and ``record=True``
     (adds ``record``: ``time`` and every column of the run, numpy arrays)."""
+
+def metrics(
+    time: ArrayLike,
+    columns: dict[str, ArrayLike],
+    *,
+    diverged: bool = False,
+    table: bool = False,
+) -> dict[str, Any]:
+    """ucm's own metrics (``ucm_robots::metrics::compute``, docs/metrics.md) of a run recorded
+    elsewhere: ``columns`` named as ``ucm simulate``'s records (x, y, z, x_ref, fx, fx_used,
+    fx_ref_pos, fx_ref_neg, mode_x, ..., q1, qd1, tau1, ..., contact, depth, fault), each as
+    long as ``time`` (s). ``table=True`` adds the metrics of ``ucm simulate table``
+    (contact_rms_tangential_error_m, torque_rate_max_nm_s, torque_rate_p99_nm_s). Returns
+    the ``metrics`` object of ``ucm simulate --json``. Raises ``ValueError`` naming a
+    column that is unknown, of the wrong length or not finite."""
+
+def table_reference(t: float, x0: ArrayLike, force: float = 5.0) -> dict[str, Any]:
+    """The reference of ``ucm simulate table`` at ``t`` s from the start task coordinates
+    ``x0`` (3 or 7), pressing ``force`` N: ``x``, ``xd``, ``xdd``, ``f_pos``, ``f_neg``,
+    ``position`` (numpy)."""
+
+#: Constants of ``ucm simulate table``: duration s, below m, stiffness N/m, damping N·s/m,
+#: force N, torque_reference N·m, stroke m, circle_radius m, tangential_after s.
+TABLE: dict[str, float]

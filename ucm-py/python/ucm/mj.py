@@ -255,80 +255,103 @@ def table_model(urdf_path: str, robot, q0: Sequence[float], *, stiffness: float 
 
 
 def run_task(tm: TableModel, robot, ctrl, reference, duration: float, q0: Sequence[float],
-             force_axis: int = 2, name: str = "table") -> dict:
-    """Runs ``ctrl`` (a ``ucm.Controller`` on the "pose" task) in MuJoCo at its period.
+             name: str = "table", table_metrics: bool = True) -> dict:
+    """Runs ``ctrl`` (a ``ucm.Controller``) in MuJoCo at its period ``ctrl.dt``.
 
-    Each period: the joint state from MuJoCo (exact ``qpos``, ``qvel``), the reference at
-    ``t``, the contact force (:meth:`TableModel.contact_force`, fed to the controller with
-    force_source "sensor"; nothing with "rfob"), one ``step``, the torque held over
-    ``ctrl.dt / timestep`` MuJoCo steps (``qfrc_applied``). Returns the record: ``time`` and
-    the columns of ``ucm simulate``'s arm runs (``x, y, z`` tool position after the period,
-    ``x_ref, y_ref, z_ref``, ``fx, fy, fz``, ``f_used``, ``f_ref``, ``mode``, ``contact``,
-    ``position_error``, ``tangential_error``, ``tau``), ``diverged``, and ``metrics`` of
-    :func:`ucm.tasks.arm_metrics`.
+    ``reference(t, x0)`` returns the dict of :func:`ucm.table_reference` (``x``, ``xd``,
+    ``xdd``, ``f_pos``, ``f_neg``, ``position``) for the start task coordinates ``x0``.
+
+    Each period, as ``ucm simulate``'s loop (``ucm_robots::sim::run_loop``) does: the state
+    at ``t`` (exact ``qpos``, ``qvel``; the tool point, MuJoCo's contact force
+    :meth:`TableModel.contact_force` and the contact flag at ``t``), the reference at ``t``, one
+    ``step`` (fed the contact force with force_source "sensor", nothing with "rfob"), the row
+    recorded, then the torque held over ``ctrl.dt / timestep`` MuJoCo steps
+    (``qfrc_applied``).
+
+    Returns ``scenario``, ``controller``, ``force_source``, ``time`` and ``columns`` in the
+    vocabulary of ``ucm simulate``'s records (``ucm_robots::record::columns``: ``x, y, z``,
+    ``x_ref, ...``, ``fx, fy, fz`` the force the robot exerts on the table, per force axis
+    ``fx_used``, ``fx_ref_pos``, ``fx_ref_neg``, ``mode_x`` and with the sensor ``fx_meas``,
+    ``tau1, q1, qd1, ...``, ``contact``, ``depth``, ``fault``), ``diverged`` (a joint
+    position or speed beyond 1e3, or not finite: the run stops there), and ``metrics``:
+    :func:`ucm.metrics` on those columns, the Rust metrics of ``ucm simulate table``.
     """
-    from .tasks import arm_metrics
+    from . import metrics as ucm_metrics
 
     m, d = tm.model, tm.data
     dt = ctrl.dt
     sub = max(1, int(round(dt / m.opt.timestep)))
     tm.set_state(q0)
-    x0 = robot.task_coordinates(q0, "pose")
+    x0 = robot.task_coordinates(q0, ctrl.task)
     steps = int(round(duration / dt))
     n = robot.dof
-    cols = {k: np.full(steps, np.nan) for k in (
-        "x", "y", "z", "x_ref", "y_ref", "z_ref", "fx", "fy", "fz", "f_used", "f_ref",
-        "mode", "contact", "position_error", "tangential_error")}
-    tau_rec = np.zeros((steps, n))
-    time = np.arange(steps) * dt
+    nf = 3  # force axes: x, y, z (the first three task axes of both tasks)
     sensor = ctrl.force_source == "sensor"
-    force6 = np.zeros(6)
-    f_world = tm.contact_force()
+    names = []
+    for a in "xyz":
+        names += [a, f"{a}_ref", f"f{a}"]
+    for a in "xyz"[:nf]:
+        names += [f"f{a}_used", f"f{a}_ref_pos", f"f{a}_ref_neg", f"mode_{a}"]
+        if sensor:
+            names.append(f"f{a}_meas")
+    for i in range(n):
+        names += [f"tau{i + 1}", f"q{i + 1}", f"qd{i + 1}"]
+    names += ["contact", "depth", "fault"]
+    cols = {k: np.zeros(steps) for k in names}
+    time = np.arange(steps) * dt
+    force = np.zeros(ctrl.task_axes)
+    tau = np.zeros(n)
+    mode_value = {"position": 0.0, "force+": 1.0, "force-": -1.0}
+
+    def touching() -> bool:
+        return any(tm.tool_geom in (d.contact[i].geom[0], d.contact[i].geom[1])
+                   for i in range(d.ncon))
+
     diverged = False
     kept = steps
     for k in range(steps):
         t = k * dt
         q = d.qpos[tm.qpos]
         qd = d.qvel[tm.dof]
+        p = tm.tool_position()
+        f_world = tm.contact_force()
         r = reference(t, x0)
         if sensor:
-            force6[:3] = f_world
-        tau = ctrl.step(q, qd, r["x"], r["xd"], r["xdd"], r["f_pos"], r["f_neg"],
-                        force6 if sensor else None)
-        err = robot.position(q) - r["x"][:3]
+            force[:3] = f_world
+        ctrl.step(q, qd, r["x"], r["xd"], r["xdd"], r["f_pos"], r["f_neg"],
+                  force if sensor else None, out=tau)
+        mode = ctrl.mode
+        used = ctrl.force
+        row = {"contact": 1.0 if touching() else 0.0, "depth": tm.penetration(),
+               "fault": 0.0 if ctrl.fault is None else 1.0}
+        for j, a in enumerate("xyz"):
+            row[a] = p[j]
+            row[f"{a}_ref"] = r["position"][j]
+            row[f"f{a}"] = f_world[j]
+        for j, a in enumerate("xyz"[:nf]):
+            row[f"f{a}_used"] = used[j]
+            row[f"f{a}_ref_pos"] = r["f_pos"][j]
+            row[f"f{a}_ref_neg"] = r["f_neg"][j]
+            row[f"mode_{a}"] = mode_value[mode[j]]
+            if sensor:
+                row[f"f{a}_meas"] = force[j]
+        for i in range(n):
+            row[f"tau{i + 1}"] = tau[i]
+            row[f"q{i + 1}"] = q[i]
+            row[f"qd{i + 1}"] = qd[i]
+        for key, v in row.items():
+            cols[key][k] = v
         d.qfrc_applied[tm.dof] = tau
-        touching = False
         for _ in range(sub):
             mujoco.mj_step(m, d)
-            touching = touching or any(
-                tm.tool_geom in (d.contact[i].geom[0], d.contact[i].geom[1]) for i in range(d.ncon))
-        f_world = tm.contact_force()
         qn, qdn = d.qpos[tm.qpos], d.qvel[tm.dof]
         if not (np.all(np.isfinite(qn)) and np.all(np.isfinite(qdn))
                 and np.max(np.abs(qn)) <= 1e3 and np.max(np.abs(qdn)) <= 1e3):
             diverged = True
-        p = tm.tool_position()
-        mode = {"position": 0.0, "force+": 1.0, "force-": -1.0}[ctrl.mode[force_axis]]
-        f_ref = r["f_neg"][force_axis] if mode < 0 else (
-            r["f_pos"][force_axis] if mode > 0 else np.nan)
-        tan = err.copy()
-        tan[force_axis] = 0.0
-        for key, v in (("x", p[0]), ("y", p[1]), ("z", p[2]), ("x_ref", r["x"][0]),
-                       ("y_ref", r["x"][1]), ("z_ref", r["x"][2]), ("fx", f_world[0]),
-                       ("fy", f_world[1]), ("fz", f_world[2]),
-                       ("f_used", ctrl.force[force_axis]), ("f_ref", f_ref), ("mode", mode),
-                       ("contact", 1.0 if touching else 0.0),
-                       ("position_error", float(np.linalg.norm(err))),
-                       ("tangential_error", float(np.linalg.norm(tan)))):
-            cols[key][k] = v
-        tau_rec[k] = tau
-        if diverged:
             kept = k + 1
             break
     cols = {key: v[:kept] for key, v in cols.items()}
-    cols["tau"] = tau_rec[:kept]
     time = time[:kept]
-    metrics = arm_metrics(time, cols, force_axis)
-    metrics["diverged"] = diverged
+    metrics = ucm_metrics(time, cols, diverged=diverged, table=table_metrics)
     return {"scenario": name, "controller": "umc", "force_source": ctrl.force_source,
-            "time": time, "columns": cols, "metrics": metrics}
+            "time": time, "columns": cols, "diverged": diverged, "metrics": metrics}
