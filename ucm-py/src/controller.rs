@@ -1,6 +1,6 @@
 //! `ucm.Controller`: the universal motion controller on a robot's task.
 
-use numpy::{PyArray1, PyArrayMethods};
+use numpy::PyArray1;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -8,7 +8,7 @@ use ucm_core::{AxisMode, ForceSource, TickInput, TickOutput, Umc, UmcParams, Umc
 use ucm_kinematics::{Axis, ChainDynamics, ModelInertia, ModelTorque, Pose6, Position3, for_chain};
 use ucm_robots::table::default_q0 as default_q0_of;
 
-use crate::args::{Inf, read_broadcast, read_into, read_scalar};
+use crate::args::{Inf, f64_array, read_broadcast, read_into, read_scalar, write_f64_vector};
 use crate::robot::Robot;
 
 /// Default bandwidth of the reaction force observer, rad/s (gain × period = 2 at 1 kHz;
@@ -373,13 +373,12 @@ impl Controller {
         f_neg: Option<&Bound<'py, PyAny>>,
         force: Option<&Bound<'py, PyAny>>,
         out: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    ) -> PyResult<Bound<'py, PyAny>> {
         // Check `out` before the tick, so that a bad `out` leaves the controller's state as
         // it was.
-        let out = match out {
-            Some(o) => Some(writeable_out(o, self.n)?),
-            None => None,
-        };
+        if let Some(o) = out {
+            check_out(o, self.n)?;
+        }
         read_into("q", q, &mut self.q)?;
         read_into("qd", qd, &mut self.qd)?;
         read_into("x_ref", x_ref, &mut self.x_ref)?;
@@ -425,19 +424,37 @@ impl Controller {
             .map(|e| e.to_string());
         match out {
             Some(o) => {
-                // SAFETY: `writeable_out` checked that `o` is a writeable, contiguous float64
-                // array of n values. This thread holds the GIL (abi3: GIL-enabled CPython
-                // only), so no Python code runs while the slice is written, and the slice
-                // does not outlive this block. numpy's borrow tracker is skipped: its cost
-                // is of the order of the copy's.
-                #[allow(unsafe_code)]
-                let dst = unsafe { o.as_slice_mut() }
-                    .map_err(|e| PyValueError::new_err(format!("out: {e}")))?;
-                dst.copy_from_slice(&self.out.torque);
-                Ok(o)
+                if !write_f64_vector(o, &self.out.torque) {
+                    check_out(o, self.n)?; // unreachable after the check above; says why
+                }
+                Ok(o.clone())
             }
-            None => Ok(PyArray1::from_slice(py, &self.out.torque)),
+            None => Ok(PyArray1::from_slice(py, &self.out.torque).into_any()),
         }
+    }
+
+    /// For the benchmark (`bench/step_bench.py`): runs the controller's Rust tick `count`
+    /// times on the inputs of the last `step` (held in the controller's buffers), with no
+    /// Python argument handling, so that the bindings' own cost per call is the difference.
+    /// Returns the number of ticks that faulted (0 on valid input).
+    fn _repeat_last_step(&mut self, count: usize) -> usize {
+        let input = TickInput {
+            q: &self.q,
+            qd: &self.qd,
+            x_ref: &self.x_ref,
+            xd_ref: &self.xd_ref,
+            xdd_ref: &self.xdd_ref,
+            f_pos: &self.f_pos,
+            f_neg: &self.f_neg,
+            force: match self.source {
+                Source::Sensor => Some(&self.force),
+                Source::Rfob => None,
+            },
+            dt: self.dt,
+        };
+        (0..count)
+            .filter(|_| self.inner.step(&input, &mut self.out).is_err())
+            .count()
     }
 
     /// Forgets the observers' state; the next `step` starts like the first one.
@@ -593,11 +610,14 @@ impl Controller {
     }
 }
 
-/// `out` as a writeable, contiguous float64 array of `n` values, or the `ValueError` /
-/// `TypeError` saying what it is not.
-fn writeable_out<'py>(o: &Bound<'py, PyAny>, n: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    use numpy::{PyUntypedArrayMethods, npyffi};
-    let a = o.cast::<PyArray1<f64>>().map_err(|_| {
+/// `Ok` if `out` is a writeable, contiguous 1-D float64 numpy array of `n` values, else the
+/// `TypeError` / `ValueError` saying what it is not.
+fn check_out(out: &Bound<'_, PyAny>, n: usize) -> PyResult<()> {
+    use numpy::PyUntypedArrayMethods;
+    if f64_array(out, true).is_some_and(|(_, len)| len == n) {
+        return Ok(());
+    }
+    let a = out.cast::<PyArray1<f64>>().map_err(|_| {
         PyTypeError::new_err(format!(
             "out must be a 1-D float64 numpy array of {n} values (e.g. numpy.zeros({n}))"
         ))
@@ -608,16 +628,9 @@ fn writeable_out<'py>(o: &Bound<'py, PyAny>, n: usize) -> PyResult<Bound<'py, Py
             a.len()
         )));
     }
-    // SAFETY: `a` is a live numpy array (checked by the cast above); reading its flags field
-    // through numpy's own accessor does not modify it.
-    #[allow(unsafe_code)]
-    let flags = unsafe { (*npyffi::_PyArray_GET_ITEM_DATA(a.as_array_ptr())).flags };
-    if flags & npyffi::NPY_ARRAY_WRITEABLE == 0 || !a.is_contiguous() {
-        return Err(PyValueError::new_err(
-            "out must be a writeable, contiguous array",
-        ));
-    }
-    Ok(a.clone())
+    Err(PyValueError::new_err(
+        "out must be a writeable, contiguous array",
+    ))
 }
 
 fn opt_into(
