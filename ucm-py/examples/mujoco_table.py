@@ -124,9 +124,11 @@ def run(a: argparse.Namespace) -> dict:
 
 
 def public(rec: dict) -> dict:
-    """The object of ``ucm simulate table --json``."""
+    """The object of ``ucm simulate table --json`` (the MuJoCo loop runs no supervisor:
+    ``supervised`` is false, ``supervisor_faults`` empty)."""
     return {"scenario": rec["scenario"], "controller": rec["controller"],
-            "force_source": rec["force_source"], "metrics": rec["metrics"]}
+            "force_source": rec["force_source"], "metrics": rec["metrics"],
+            "supervised": False, "supervisor_faults": []}
 
 
 def write(rec: dict, out: str, stem: str | None = None) -> list[str]:

@@ -57,3 +57,19 @@ def point_mass_urdf(tmp_path):
     p = tmp_path / "point_mass.urdf"
     p.write_text(POINT_MASS_URDF)
     return str(p)
+
+
+#: The UR5 on `ucm simulate table` (the repository's UR5, its usual start).
+UR5_TABLE = ["--urdf", os.path.join(MODELS, "ur5.urdf"), "--base", "base_link", "--tip", "tool0",
+             "--q0", "0,-1.9,1.9,-1.571,-1.571,0", "--force", "5"]
+
+
+@pytest.fixture(scope="session")
+def cli_table_ur5(tmp_path_factory):
+    """`ucm simulate table` on the UR5, run once: its --json object and the CSV of --out."""
+    import glob
+    out = tmp_path_factory.mktemp("cli_table")
+    obj = run_cli("simulate", "table", *UR5_TABLE, "--json", "--out", str(out))
+    files = glob.glob(str(out / "*.csv"))
+    assert len(files) == 1, files
+    return obj, files[0]

@@ -97,21 +97,22 @@ def test_panda_table_task_runs_in_mujoco():
         assert np.all(c["contact"][t > 4.2] == 0.0) and np.all(c["mode_z"][t > 4.2] == 0.0)
 
 
-def test_example_prints_the_json_of_ucm_simulate_table():
+def test_example_prints_the_json_of_ucm_simulate_table(cli_table_ur5):
     """mujoco_table.py takes the flags of `ucm simulate table` and prints its JSON shape."""
-    from conftest import run_cli
-    args = ["--urdf", os.path.join(MODELS, "ur5.urdf"), "--base", "base_link", "--tip", "tool0",
-            "--q0", "0,-1.9,1.9,-1.571,-1.571,0", "--force", "5", "--json"]
+    from conftest import UR5_TABLE
     out = subprocess.run(
-        [sys.executable, os.path.join(REPO, "ucm-py", "examples", "mujoco_table.py"), *args],
-        check=True, capture_output=True, text=True)
+        [sys.executable, os.path.join(REPO, "ucm-py", "examples", "mujoco_table.py"),
+         *UR5_TABLE, "--json"], check=True, capture_output=True, text=True)
     obj = json.loads(out.stdout)
-    cli = run_cli("simulate", "table", *args)
-    assert set(obj) == set(cli) == {"scenario", "controller", "force_source", "metrics"}
+    cli, _ = cli_table_ur5
+    assert set(obj) == set(cli)
     assert (obj["scenario"], obj["controller"], obj["force_source"]) == \
-        (cli["scenario"], cli["controller"], cli["force_source"])
+        (cli["scenario"], cli["controller"], cli["force_source"]) == ("table", "umc", "sensor")
     assert set(obj["metrics"]) == set(cli["metrics"])
-    assert obj["metrics"]["diverged"] is False
+    assert obj["metrics"]["diverged"] is False and cli["metrics"]["diverged"] is False
+    # both press the table: the bounds of the issue on both sides
+    for m in (obj["metrics"], cli["metrics"]):
+        assert m["force_rms_error_rel"] <= 0.05 and m["peak_force_ratio"] <= 2.5, m
 
 
 @pytest.mark.parametrize("file,base,tip,q,tool", [

@@ -42,31 +42,24 @@ def test_python_metrics_of_ucms_record_equal_rusts():
     assert m["force_rms_error_rel"] < 0.05 and m["diverged"] is False
 
 
-def test_table_metrics_of_the_cli_csv_equal_the_cli_json(tmp_path):
+def test_table_metrics_of_the_cli_csv_equal_the_cli_json(cli_table_ur5):
     """`ucm simulate table --out DIR` writes the run's columns; ucm.metrics(table=True) on
-    them prints the metrics `ucm simulate table --json` printed (MuJoCo runs are measured by
+    them gives the metrics `ucm simulate table --json` printed (MuJoCo runs are measured by
     this same function)."""
     import csv
-    import glob
-    import os
     import numpy as np
-    from conftest import MODELS
-    cli = run_cli("simulate", "table", "--urdf", os.path.join(MODELS, "ur5.urdf"), "--base",
-                  "base_link", "--tip", "tool0", "--q0", "0,-1.9,1.9,-1.571,-1.571,0",
-                  "--json", "--out", str(tmp_path))
-    files = glob.glob(str(tmp_path / "*.csv"))
-    assert len(files) == 1, files
-    with open(files[0], newline="") as fh:
+    cli, path = cli_table_ur5
+    with open(path, newline="") as fh:
         rows = list(csv.reader(fh))
     header, data = rows[0], np.array(rows[1:], dtype=float)
     cols = {h: data[:, i] for i, h in enumerate(header)}
-    t = cols.pop("time") if "time" in cols else cols.pop("t")
+    t = cols.pop("t")
     m = ucm.metrics(t, cols, diverged=cli["metrics"]["diverged"], table=True)
     assert set(m) == set(cli["metrics"])
     for k, v in cli["metrics"].items():
         if isinstance(v, float):
-            # the CSV holds the columns to the digits it prints
-            assert math.isclose(m[k], v, rel_tol=1e-6, abs_tol=1e-12), (k, m[k], v)
+            # the CSV holds the columns to the digits it prints (shortest round trip: exact)
+            assert math.isclose(m[k], v, rel_tol=1e-9, abs_tol=1e-15), (k, m[k], v)
         else:
             assert m[k] == v, (k, m[k], v)
 
