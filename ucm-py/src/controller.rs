@@ -19,9 +19,10 @@ pub const DEFAULT_RFOB_BANDWIDTH: f64 = 2000.0;
 /// (`UmcParams::rfob_inertia_fraction`): 1, the exact RFOB, because the controller's nominal
 /// model is the URDF's own `A_n(q)`. ucm_core's default 0.8 (issue 12, a guard against an
 /// over-estimated inertia) feeds `(1 − β) A_n q̈` back as contact force; measured with the
-/// derived gains (`docs/python.md`, "RFOB"), that loop breaks on the Panda in MuJoCo (force
-/// error 15, peak 150 × the reference at β = 0.8 and 0.9) and on the point mass of
-/// `tests/test_controller.py` at 2000 rad/s, while β = 1 holds both to 1e-4.
+/// derived gains (`docs/python.md`, "RFOB"; `examples/rfob_beta.py`), that loop breaks on the
+/// Panda in MuJoCo (force error 16–18, peak 131–174 × the reference at β = 0.8 and 0.9) and
+/// on the point mass of `tests/test_controller.py` at 2000 rad/s, while β = 1 holds the
+/// Panda's force error to 1.7e-4.
 pub const DEFAULT_RFOB_INERTIA_FRACTION: f64 = 1.0;
 /// Default `F⁺_ref` on linear task axes, N (`F⁻_ref` is its negative).
 pub const DEFAULT_FORCE: f64 = 10.0;
