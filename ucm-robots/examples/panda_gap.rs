@@ -12,12 +12,15 @@
 //! the circle in the air; 5–7 s the descent and the second contact.
 
 use ucm_core::UmcParams;
-use ucm_robots::arm::{ArmOptions, ArmScenario, run_arm_scenario, run_arm_with};
+use ucm_robots::arm::{ArmGains, ArmOptions, ArmScenario, run_arm_scenario, run_arm_with};
 use ucm_robots::baselines::{BaselineKind, arm_baseline};
 use ucm_robots::record::RunRecord;
 
-fn base(n: usize, m: usize) -> UmcParams {
-    (ArmScenario::panda_table().params)(n, m)
+fn base(_n: usize, _m: usize) -> UmcParams {
+    match ArmScenario::panda_table().gains {
+        ArmGains::Params(p) => p,
+        ArmGains::Rule => unreachable!("the Panda table scenario has preset gains"),
+    }
 }
 fn c40(n: usize, m: usize) -> UmcParams {
     let mut p = base(n, m);
@@ -178,8 +181,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
     };
     for (name, params, opts) in variants {
+        // The Panda's pose task: 7 joints, 6 task axes.
         let s = ArmScenario {
-            params,
+            gains: ArmGains::Params(params(7, 6)),
             ..ArmScenario::panda_table()
         };
         print(name, &run_arm_scenario(&s, &opts)?);
