@@ -201,6 +201,8 @@ impl ArmReference {
 }
 
 /// Where an arm's controller gains come from.
+// Set-up data, held once per scenario: the size of the inline parameters does not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum ArmGains {
     /// The URDF rule, [`ucm_kinematics::for_chain`] at the scenario's `q0`, period `dt` and
