@@ -209,6 +209,20 @@ pub struct UmcState<K: Kinematics, I: NominalInertia, M: TorqueModel> {
     xx_avg: Vec<f64>,
     k_hat: Vec<f64>,
     xd_lp: Vec<f64>,
+    /// RFOB friction correction ([`crate::FrictionAdaptation`]): the learned Coulomb
+    /// amplitude `ĉ` per joint (N·m, N), its value before this tick (restored after a
+    /// numerical fault), the corrected estimate `T̂_e − ĉ φ`, and the time every task axis has
+    /// been in position mode (s).
+    c_hat: Vec<f64>,
+    c_hat_hold: Vec<f64>,
+    t_ext_corr: Vec<f64>,
+    free_time: f64,
+    /// Snapshots of `ĉ` taken every `hold` of free motion (the newer and the one before); a
+    /// change to force mode rolls `ĉ` back to the older one, so that what was learned from an
+    /// impact that happened in position mode is forgotten. `snap_time` counts to `hold`.
+    c_snap: Vec<f64>,
+    c_snap_prev: Vec<f64>,
+    snap_time: f64,
 }
 
 impl<K: Kinematics, I: NominalInertia, M: TorqueModel> UmcState<K, I, M> {
@@ -225,9 +239,14 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> UmcState<K, I, M> {
             &mut self.known_prev,
             &mut self.fx_avg,
             &mut self.xx_avg,
+            &mut self.c_hat,
+            &mut self.c_snap,
+            &mut self.c_snap_prev,
         ] {
             v.fill(0.0);
         }
+        self.free_time = 0.0;
+        self.snap_time = 0.0;
         // K̂_e back to the nominal stiffness: `xx_avg = 0` makes the next tick use `K_en`.
         self.k_hat.fill(0.0);
     }
@@ -408,6 +427,13 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             xx_avg: vec![0.0; m],
             k_hat: self.params.stiffness.nominal.clone(),
             xd_lp: vec![0.0; m],
+            c_hat: vec![0.0; n],
+            c_hat_hold: vec![0.0; n],
+            t_ext_corr: vec![0.0; n],
+            free_time: 0.0,
+            c_snap: vec![0.0; n],
+            c_snap_prev: vec![0.0; n],
+            snap_time: 0.0,
         }
     }
 
@@ -473,6 +499,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         state.t_ext_hold.copy_from_slice(&state.t_ext_hat);
         state.sigma_hold.copy_from_slice(&state.sigma_dis_hat);
         state.torque_hold.copy_from_slice(&state.torque_prev);
+        state.c_hat_hold.copy_from_slice(&state.c_hat);
         match self.tick(state, input, out) {
             Ok(()) => {
                 if out.torque.iter().all(|t| t.is_finite()) {
@@ -485,6 +512,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                     st.t_ext_hat.copy_from_slice(&st.t_ext_hold);
                     st.sigma_dis_hat.copy_from_slice(&st.sigma_hold);
                     st.torque_prev.copy_from_slice(&st.torque_hold);
+                    st.c_hat.copy_from_slice(&st.c_hat_hold);
                     st.synced = false;
                     for i in 0..st.k_hat.len() {
                         let vals = [
@@ -785,11 +813,15 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             st.torque_ref.copy_from_slice(&st.torque_prev);
         }
 
-        // Contact force in task space: measured, or F̂ = (J Jᵀ + λ²I)⁻¹ J T̂_e.
+        // Contact force in task space: measured, or F̂ = (J Jᵀ + λ²I)⁻¹ J T̂_e, with T̂_e
+        // corrected by the learned Coulomb friction (FrictionAdaptation).
         match input.force {
             Some(f) => out.force.copy_from_slice(f),
-            None => stages::task_force(&st.jac, &st.t_ext_hat, lambda2, &mut st.jj, &mut out.force)
-                .map_err(TickError::Kinematics)?,
+            None => {
+                self.rfob_friction(st, input, &out.force, advance, dt);
+                stages::task_force(&st.jac, &st.t_ext_corr, lambda2, &mut st.jj, &mut out.force)
+                    .map_err(TickError::Kinematics)?
+            }
         }
 
         // Attraction force (27)-(28), loop gain (15); σ^q = Jᵀ σ^x (29).
@@ -878,6 +910,43 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 0.0
             };
             st.delta_dot[i] = 0.0;
+        }
+    }
+
+    /// The RFOB's friction correction ([`crate::FrictionAdaptation`]): writes
+    /// `st.t_ext_corr` = `T̂_e − ĉ φ(q̇)` and, in free motion held for `hold`, adapts `ĉ` by
+    /// least mean squares on the corrected estimate (which is the model error there).
+    fn rfob_friction(
+        &self,
+        st: &mut UmcState<K, I, M>,
+        input: &TickInput<'_>,
+        force_prev: &[f64],
+        advance: bool,
+        dt: f64,
+    ) {
+        let fa = &self.params.rfob_friction;
+        if !fa.enabled {
+            st.t_ext_corr.copy_from_slice(&st.t_ext_hat);
+            return;
+        }
+        // Free motion: every axis in position mode for `hold`, and last tick's estimate below
+        // a quarter of the smaller force reference on every axis (an impact starts in
+        // position mode).
+        let quiet = force_prev
+            .iter()
+            .enumerate()
+            .all(|(i, f)| libm::fabs(*f) < 0.25 * input.f_pos[i].min(-input.f_neg[i]));
+        let adapt = advance && quiet && st.free_time >= fa.hold;
+        let qd = input.qd;
+        for i in 0..self.dims.dof {
+            let phi = libm::tanh(qd[i] / fa.smoothing);
+            let r = st.t_ext_hat[i] - st.c_hat[i] * phi;
+            st.t_ext_corr[i] = r;
+            // Only where |q̇| ≥ 3ε, φ = ±1: near zero speed φ follows the velocity noise, which
+            // the residual also contains (through A_n q̈ = A_n Δq̇/Δt), and the product biases ĉ.
+            if adapt && libm::fabs(qd[i]) >= 3.0 * fa.smoothing {
+                st.c_hat[i] += fa.rate * dt * r * phi;
+            }
         }
     }
 
@@ -1088,6 +1157,23 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 st.offset[i] = 0.0;
                 st.delta_dot[i] = 0.0;
             }
+        }
+        if out.mode.iter().all(|m| !m.is_force()) {
+            st.free_time += dt;
+            st.snap_time += dt;
+            if st.snap_time >= p.rfob_friction.hold {
+                st.snap_time = 0.0;
+                st.c_snap_prev.copy_from_slice(&st.c_snap);
+                st.c_snap.copy_from_slice(&st.c_hat);
+            }
+        } else {
+            if st.free_time > 0.0 {
+                // Free motion just ended: forget what the last `hold`…2 `hold` taught.
+                st.c_hat.copy_from_slice(&st.c_snap_prev);
+                st.c_snap.copy_from_slice(&st.c_snap_prev);
+            }
+            st.free_time = 0.0;
+            st.snap_time = 0.0;
         }
         st.initialized = true;
         st.synced = true;

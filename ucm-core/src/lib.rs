@@ -143,8 +143,8 @@ mod velocity;
 pub use controller::{AxisMode, TickInput, TickOutput, Umc, UmcState};
 pub use error::{InputField, ParamError, TickError};
 pub use params::{
-    AntiWindup, ConvergenceLaw, Discretization, ForceSource, NullSpace, StiffnessScheduling,
-    TaskAlpha, UmcParams, VelocitySource,
+    AntiWindup, ConvergenceLaw, Discretization, ForceSource, FrictionAdaptation, NullSpace,
+    StiffnessScheduling, TaskAlpha, UmcParams, VelocitySource,
 };
 pub use plugin::{
     ConstantInertia, JointSpace, Kinematics, KinematicsDims, KinematicsFault, NominalInertia,

@@ -164,6 +164,40 @@ pub struct StiffnessScheduling {
     pub max_ratio: f64,
 }
 
+/// Online correction of the reaction force observer's Coulomb friction model (issue 12,
+/// item 1; derivation and measurements: `docs/robustness.md`, "The reaction force observer
+/// with a wrong model").
+///
+/// A friction model that is wrong by `Δf_c` enters the RFOB's estimate directly as the joint
+/// torque bias `Δf_c tanh(q̇ / ε)`: the force loop then regulates the *estimate* to the
+/// reference and the true force is off by that bias mapped to the task (no loop gain or
+/// integral action can remove an error of the measurement itself). In free motion the
+/// contact torque is zero, so the RFOB's output there is the model error; this adaptation
+/// learns a Coulomb amplitude `ĉ_i` per joint from it (least mean squares on the regressor
+/// `φ_i = tanh(q̇_i / ε)`),
+///
+/// $$\hat c_{i,k+1} = \hat c_{i,k} + \gamma\,\Delta t\,\hat T^e_{i,k}\,arphi_i,\qquad
+/// \hat T^e_i \leftarrow \hat T^e_i - \hat c_i arphi_i,$$
+///
+/// while every task axis has been in position mode for at least `hold`, and holds `ĉ` (and
+/// keeps subtracting `ĉ_i φ_i`) while any axis is in force mode. Used only with
+/// [`ForceSource::ReactionObserver`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrictionAdaptation {
+    /// On or off (default `false`, the paper's RFOB; the pantograph scenarios of
+    /// `ucm-robots` turn it on).
+    pub enabled: bool,
+    /// Adaptation gain `γ`, 1/s: the error of `ĉ` decays as `e^{-γ φ² t}` in free motion.
+    /// Default 30 (a 33 ms time constant at full speed).
+    pub rate: f64,
+    /// Velocity scale `ε` of the regressor `tanh(q̇ / ε)`, rad/s (m/s on prismatic joints).
+    /// Default 0.05 (about 2.5 × the velocity noise of an encoder estimate).
+    pub smoothing: f64,
+    /// Time every task axis must have spent in position mode before `ĉ` adapts, s (a contact
+    /// being released is not free motion yet). Default 0.05.
+    pub hold: f64,
+}
+
 /// All controller parameters. Build with [`UmcParams::new`] or [`UmcParams::paper_table1`],
 /// change fields, and hand to [`crate::Umc::new`], which validates them.
 #[derive(Clone, Debug, PartialEq)]
@@ -234,6 +268,8 @@ pub struct UmcParams {
     pub rfob_inertia_fraction: f64,
     /// Contact-stiffness scheduling. Default: off, `K_en = 5000 N/m`.
     pub stiffness: StiffnessScheduling,
+    /// Online correction of the RFOB's Coulomb friction model. Default: off.
+    pub rfob_friction: FrictionAdaptation,
 }
 
 impl UmcParams {
@@ -277,6 +313,12 @@ impl UmcParams {
                 damping_highpass: 50.0,
                 max_ratio: 1000.0,
             },
+            rfob_friction: FrictionAdaptation {
+                enabled: false,
+                rate: 30.0,
+                smoothing: 0.05,
+                hold: 0.05,
+            },
         }
     }
 
@@ -303,6 +345,7 @@ impl UmcParams {
         p.anti_windup.observe_applied_acceleration = false;
         p.soft_start_speed = vec![f64::INFINITY; 2];
         p.stiffness.enabled = false;
+        p.rfob_friction.enabled = false;
         p.rfob_inertia_fraction = 1.0;
         p
     }
@@ -431,6 +474,15 @@ impl UmcParams {
                 value: self.stiffness.max_ratio,
             });
         }
+        nonnegative("rfob_friction.rate", 0, self.rfob_friction.rate)?;
+        stable(
+            "rfob_friction.rate",
+            0,
+            self.rfob_friction.rate * self.dt,
+            1.0,
+        )?;
+        positive("rfob_friction.smoothing", 0, self.rfob_friction.smoothing)?;
+        nonnegative("rfob_friction.hold", 0, self.rfob_friction.hold)?;
         nonnegative("safe_damping", 0, self.safe_damping)?;
         match self.law {
             ConvergenceLaw::Exponential => {

@@ -337,6 +337,7 @@ pub fn tuned_params() -> UmcParams {
     p.dob_bandwidth = vec![500.0, 500.0];
     p.sigma_bandwidth = vec![500.0, 500.0];
     p.stiffness.enabled = true;
+    p.rfob_friction.enabled = true;
     p
 }
 

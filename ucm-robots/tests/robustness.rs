@@ -169,12 +169,14 @@ fn very_stiff_contact_does_not_diverge() {
 }
 
 /// Issue 12, item 1: the RFOB with a wrong inertia (× 0.8 … × 1.2) and a wrong friction model
-/// (× 0 … × 2) on Exp-1..3: no divergence and peak ≤ 2 everywhere; force error ≤ 0.10 with the
-/// right friction model and everywhere on Exp-1. With a friction model × 0 or × 2 six cells of
-/// Exp-2 and Exp-3 miss it (0.101 … 0.124, docs/robustness.md): bounded here by 0.13.
+/// (× 0 … × 2) on Exp-1..3: no divergence, peak ≤ 2 and force error ≤ 0.10 in every cell
+/// (docs/robustness.md). Before the friction adaptation (`UmcParams::rfob_friction`) six cells
+/// with a wrong friction model missed the error bound (0.101 … 0.124); the test also checks
+/// that the adaptation is what holds them (Exp-3, S = 0.8, friction × 0 without it: > 0.10).
 #[test]
 fn rfob_survives_a_wrong_model() {
     let mut failures = Vec::new();
+    let mut worst: f64 = 0.0;
     for s in [Scenario::exp1(), Scenario::exp2(), Scenario::exp3()] {
         for scale in [0.8, 1.0, 1.2] {
             for friction in [0.0, 1.0, 2.0] {
@@ -190,12 +192,13 @@ fn rfob_survives_a_wrong_model() {
                 .unwrap();
                 let label = format!("{} rfob S={scale} friction x{friction}", s.name);
                 println!("{}", line(&label, &r));
-                let miss = friction != 1.0 && s.name != "exp1";
-                let max_err = if miss { 0.13 } else { MAX_FORCE_ERR };
+                let e = metric(&r, "force_rms_error_rel");
+                worst = worst.max(e);
                 if diverged(&r)
+                    || r.flags["faulted"]
                     || metric(&r, "peak_force_ratio") > MAX_PEAK
-                    || metric(&r, "force_rms_error_rel").is_nan()
-                    || metric(&r, "force_rms_error_rel") > max_err
+                    || e.is_nan()
+                    || e > MAX_FORCE_ERR
                 {
                     failures.push(label);
                 }
@@ -203,6 +206,47 @@ fn rfob_survives_a_wrong_model() {
         }
     }
     assert!(failures.is_empty(), "{failures:?}");
+    // The largest cell measured 0.0769 (Exp-3, S = 0.8, friction × 2).
+    assert!(worst < 0.08, "worst cell {worst}");
+    let mut p = ucm_robots::scenario::tuned_params();
+    p.rfob_friction.enabled = false;
+    let without = run_scenario(
+        &Scenario::exp3(),
+        &ScenarioOptions {
+            force_source: ForceFeed::Rfob,
+            inertia_scale: 0.8,
+            friction_scale: 0.0,
+            params: Some(p),
+            ..ScenarioOptions::default()
+        },
+    )
+    .unwrap();
+    println!(
+        "{}",
+        line("exp3 rfob S=0.8 friction x0, no adaptation", &without)
+    );
+    assert!(metric(&without, "force_rms_error_rel") > MAX_FORCE_ERR);
+}
+
+/// Both sides of the friction adaptation's boundary (docs/robustness.md): with the friction
+/// model × 5 (a model error of four times the true Coulomb friction) Exp-1 holds the bounds; at
+/// × 6 it does not (the model's steep `tanh(q̇ / ε)` term, larger than the correction learned at
+/// speed, turns the estimate into a velocity feedback near zero speed).
+#[test]
+fn rfob_friction_boundary_both_sides() {
+    let rfob = |friction: f64| {
+        run(ScenarioOptions {
+            force_source: ForceFeed::Rfob,
+            friction_scale: friction,
+            ..ScenarioOptions::default()
+        })
+    };
+    let inside = rfob(5.0);
+    println!("{}", line("exp1 rfob friction x5", &inside));
+    assert_bounded("exp1 rfob friction x5", &inside);
+    let outside = rfob(6.0);
+    println!("{}", line("exp1 rfob friction x6", &outside));
+    assert!(metric(&outside, "force_rms_error_rel") > 0.3);
 }
 
 /// Both sides of the RFOB's inertia boundary (docs/robustness.md, "RFOB and a wrong
