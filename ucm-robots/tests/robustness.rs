@@ -642,6 +642,116 @@ fn boundary_sweeps() {
             row(format!("50000 {name} delay {d}"), &r);
         }
     }
+    // Issue 12, items 1, 2 and 7: the re-measurements of docs/robustness.md and
+    // docs/simulation.md that no CLI flag reaches (parameters of `tuned_params`).
+    let on = |s: &Scenario, o: ScenarioOptions| run_scenario(s, &o).expect("run");
+    let rfob = |p: ucm_core::UmcParams, scale: f64, friction: f64| ScenarioOptions {
+        force_source: ForceFeed::Rfob,
+        inertia_scale: scale,
+        friction_scale: friction,
+        params: Some(p),
+        ..ScenarioOptions::default()
+    };
+    println!("\nRFOB: beta x inertia scale (exp1, exp2, exp3)");
+    for beta in [0.8, 0.85, 0.87, 0.9, 1.0] {
+        for scale in [1.0, 1.2] {
+            for s in [Scenario::exp1(), Scenario::exp2(), Scenario::exp3()] {
+                let mut p = ucm_robots::scenario::tuned_params();
+                p.rfob_inertia_fraction = beta;
+                let r = on(&s, rfob(p, scale, 1.0));
+                row(format!("{} beta {beta} S {scale}", s.name), &r);
+            }
+        }
+    }
+    println!("\nRFOB: friction model scale, with and without the friction adaptation");
+    for friction in [0.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0] {
+        for adapt in [true, false] {
+            for s in [Scenario::exp1(), Scenario::exp2(), Scenario::exp3()] {
+                let mut p = ucm_robots::scenario::tuned_params();
+                p.rfob_friction.enabled = adapt;
+                let r = on(&s, rfob(p, 1.0, friction));
+                let name = if adapt { "adaptation" } else { "no adaptation" };
+                row(format!("{} friction x{friction} {name}", s.name), &r);
+            }
+        }
+    }
+    println!("\nRFOB: adaptation rate (exp3)");
+    for rate in [3.0, 10.0, 30.0, 300.0, 1000.0] {
+        let mut p = ucm_robots::scenario::tuned_params();
+        p.rfob_friction.rate = rate;
+        let r = on(&Scenario::exp3(), rfob(p, 1.0, 0.0));
+        row(format!("exp3 friction x0 rate {rate}"), &r);
+    }
+    println!("\nRFOB with the stiffness scheduling on (off by default with the RFOB)");
+    for k in [5000.0, 50_000.0] {
+        for sched in [false, true] {
+            // `controller_params` turns the scheduling off with the RFOB: build the controller
+            // here to turn it back on.
+            let s = Scenario::exp1();
+            let o = ScenarioOptions {
+                stiffness: k,
+                force_source: ForceFeed::Rfob,
+                ..ScenarioOptions::default()
+            };
+            let plant = ucm_robots::pantograph::PantographPlant::new(s.plant);
+            let mut p = s.controller_params(&o, &plant);
+            p.stiffness.enabled = sched;
+            let mut ctrl = ucm_robots::sim::UmcController::new(plant, 1.0, p.clone())
+                .and_then(|c| c.supervised(o.supervisor.limits(s.safety_limits())))
+                .expect("controller");
+            let r =
+                ucm_robots::scenario::run_with(&s, &o, &mut ctrl, &p.torque_limit).expect("run");
+            row(format!("exp1 rfob {k} scheduling {sched}"), &r);
+        }
+    }
+    println!("\nsensor: fixed alpha (scheduling off) against the scheduling");
+    for k in [5000.0, 50_000.0, 100_000.0] {
+        for sched in [false, true] {
+            let mut p = ucm_robots::scenario::tuned_params();
+            p.stiffness.enabled = sched;
+            let r = run(ScenarioOptions {
+                stiffness: k,
+                params: Some(p),
+                ..ScenarioOptions::default()
+            });
+            row(format!("exp1 {k} scheduling {sched}"), &r);
+        }
+    }
+    println!("\nstiffness estimate bandwidth (50 kN/m), velocity high-pass (at 300 rad/s)");
+    for (k, est, hp) in [
+        (50_000.0, 20.0, 50.0),
+        (50_000.0, 100.0, 50.0),
+        (50_000.0, 300.0, 50.0),
+        (50_000.0, 1000.0, 50.0),
+        (50_000.0, 300.0, 20.0),
+        (50_000.0, 300.0, 150.0),
+        (200_000.0, 300.0, 20.0),
+        (200_000.0, 300.0, 50.0),
+        (200_000.0, 300.0, 150.0),
+    ] {
+        let mut p = ucm_robots::scenario::tuned_params();
+        p.stiffness.estimate_bandwidth = est;
+        p.stiffness.damping_highpass = hp;
+        let r = run(ScenarioOptions {
+            stiffness: k,
+            params: Some(p),
+            ..ScenarioOptions::default()
+        });
+        row(format!("exp1 {k} estimate {est} high-pass {hp}"), &r);
+    }
+    println!("\nRK4 substeps: 2 (default) against 10, sensor");
+    for s in [Scenario::exp1(), Scenario::exp2(), Scenario::exp3()] {
+        for substeps in [2, 10] {
+            let r = on(
+                &s,
+                ScenarioOptions {
+                    substeps,
+                    ..ScenarioOptions::default()
+                },
+            );
+            row(format!("{} substeps {substeps}", s.name), &r);
+        }
+    }
 }
 
 /// The stiffness rule on the other experiments at 50 kN/m: it rescues Exp-2 (the disk; the
