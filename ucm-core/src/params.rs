@@ -154,8 +154,9 @@ pub struct StiffnessScheduling {
     /// Bandwidth of the stiffness estimate, rad/s: `K̂_e = LPF(F̃ x̃) / LPF(x̃²)`, `x̃`, `F̃` the
     /// task position and contact force high-passed at this bandwidth, accumulated while the
     /// axis is in force mode and the force exceeds a quarter of its reference. Default 100
-    /// (measured on Exp-1 at 50 kN/m with the F/T sensor model: 20 gives force error 0.71,
-    /// 100 gives 0.051, 300 gives 0.058, 1000 gives 0.19).
+    /// (measured on Exp-1 at 50 kN/m with the F/T sensor model, `docs/robustness.md`: 20 gives
+    /// force error 0.71, 100 gives 0.060, 300 gives 0.044 and 1000 gives 0.034, but with impact
+    /// peaks of 2.7, 1.7, 2.6 and 3.0 × the reference).
     pub estimate_bandwidth: f64,
     /// Corner of the high-pass on the task velocity that the virtual damping acts on, rad/s
     /// (slow motion along a surface is not damped). Default 50.
