@@ -166,6 +166,38 @@ fn very_stiff_contact_does_not_diverge() {
     assert_eq!(r.supervisor_faults.len(), 1);
     assert_eq!(r.supervisor_faults[0].kind, "contact_force");
     assert!(r.flags["faulted"] && metric(&r, "fault_ticks") > 0.0);
+    // Where the error comes from (docs/robustness.md): the measurement chain's lag. With the
+    // exact contact force the error at 200 kN/m falls to about 0.10, with the exact force and
+    // the exact velocity to 0.016 (1 MN/m: 0.79 and 0.24).
+    for (k, ideal_max, exact_max) in [(200_000.0, 0.15, 0.03), (1_000_000.0, 1.0, 0.3)] {
+        let ideal = run(ScenarioOptions {
+            stiffness: k,
+            force_source: ForceFeed::Ideal,
+            supervisor: Supervision::Off,
+            ..ScenarioOptions::default()
+        });
+        let exact = run(ScenarioOptions {
+            stiffness: k,
+            force_source: ForceFeed::Ideal,
+            exact_velocity: true,
+            supervisor: Supervision::Off,
+            ..ScenarioOptions::default()
+        });
+        println!("{}", line(&format!("stiffness {k}, ideal force"), &ideal));
+        println!(
+            "{}",
+            line(&format!("stiffness {k}, ideal, exact velocity"), &exact)
+        );
+        let (ei, ee) = (
+            metric(&ideal, "force_rms_error_rel"),
+            metric(&exact, "force_rms_error_rel"),
+        );
+        assert!(!diverged(&ideal) && !diverged(&exact));
+        assert!(
+            ei < ideal_max && ee < exact_max && ee < ei,
+            "{k}: {ei} {ee}"
+        );
+    }
 }
 
 /// Issue 12, item 1: the RFOB with a wrong inertia (× 0.8 … × 1.2) and a wrong friction model
