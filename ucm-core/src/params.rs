@@ -180,9 +180,13 @@ pub struct StiffnessScheduling {
 /// $$\hat c_{i,k+1} = \hat c_{i,k} + \gamma\,\Delta t\,\hat T^e_{i,k}\,arphi_i,\qquad
 /// \hat T^e_i \leftarrow \hat T^e_i - \hat c_i arphi_i,$$
 ///
-/// while every task axis has been in position mode for at least `hold`, and holds `ĉ` (and
-/// keeps subtracting `ĉ_i φ_i`) while any axis is in force mode. Used only with
-/// [`ForceSource::ReactionObserver`].
+/// while every task axis has been in position mode for at least `hold`, last tick's force
+/// estimate is below a quarter of the smaller force reference on every axis, and only on joints
+/// with `|q̇_i| ≥ 3ε` (where `φ = ±1`: near zero speed `φ` would follow the velocity noise,
+/// which the residual also carries). It holds `ĉ` (and keeps subtracting `ĉ_i φ_i`) while any
+/// axis is in force mode, and when an axis enters force mode it rolls `ĉ` back to a snapshot
+/// taken `hold`…2 `hold` earlier, forgetting an impact that began in position mode. Used only
+/// with [`ForceSource::ReactionObserver`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct FrictionAdaptation {
     /// On or off (default `false`, the paper's RFOB; the pantograph scenarios of
