@@ -3,8 +3,52 @@
 //! nalgebra's `cholesky()` and `try_inverse()` clone their input; the tick needs a factorisation
 //! in place. These routines work on column-major `DMatrix` storage (through its slice, to keep
 //! the inner loops free of two-dimensional bounds checks) and never allocate.
+//!
+//! Fixed sizes: every routine is one `#[inline(always)]` body, and the public function calls
+//! it through [`fixed_size!`] / [`fixed_size2!`] with the dimension as a literal for the sizes
+//! the shipped robots have (1, 2, 3, 6 and 7; the task × joint pairs of the pantograph, the
+//! 3- and 6-D tasks of 6- and 7-joint arms). Each such call is compiled for its size: the loops
+//! are unrolled and the bounds checks folded away, as with const generics, without changing
+//! the runtime-sized API. Any other size runs the same body with the size as a variable. The
+//! operations and their order are the same for every size, so the results are bitwise equal.
+//! The inner loops have no data-dependent branches (no skipping of zero entries), so that the
+//! fixed-size loops compile to straight-line multiply-adds.
 
 use nalgebra::DMatrix;
+
+/// `$f(n)` with `n` a literal for the sizes the shipped robots have (module docs).
+macro_rules! fixed_size {
+    ($n:expr, $f:expr) => {
+        match $n {
+            1 => $f(1),
+            2 => $f(2),
+            3 => $f(3),
+            6 => $f(6),
+            7 => $f(7),
+            n => $f(n),
+        }
+    };
+}
+
+/// `$f(r, c)` with `(r, c)` literals for the (task, joint) and square shapes the shipped robots
+/// have (module docs).
+macro_rules! fixed_size2 {
+    ($r:expr, $c:expr, $f:expr) => {
+        match ($r, $c) {
+            (1, 1) => $f(1, 1),
+            (2, 2) => $f(2, 2),
+            (3, 3) => $f(3, 3),
+            (3, 6) => $f(3, 6),
+            (3, 7) => $f(3, 7),
+            (6, 6) => $f(6, 6),
+            (6, 7) => $f(6, 7),
+            (7, 7) => $f(7, 7),
+            (r, c) => $f(r, c),
+        }
+    };
+}
+
+pub(crate) use fixed_size2;
 
 /// Cholesky factorisation in place: on success the lower triangle of `a` holds `L` with
 /// `A = L Lᵀ` (the strict upper triangle is left untouched). Returns `false` if `a` is not
@@ -16,6 +60,12 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
         return false;
     }
     let s = a.as_mut_slice();
+    fixed_size!(n, |n| cholesky_impl(s, n))
+}
+
+#[inline(always)]
+fn cholesky_impl(s: &mut [f64], n: usize) -> bool {
+    let s = &mut s[..n * n];
     for j in 0..n {
         let (left, right) = s.split_at_mut(j * n);
         let col_j = &mut right[..n];
@@ -34,9 +84,6 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
         for k in 0..j {
             let col_k = &left[k * n..(k + 1) * n];
             let ljk = col_k[j];
-            if ljk == 0.0 {
-                continue;
-            }
             for (x, &lik) in col_j[j + 1..].iter_mut().zip(&col_k[j + 1..]) {
                 *x -= lik * ljk;
             }
@@ -54,16 +101,20 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
 pub fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut [f64]) {
     let n = l.nrows();
     let s = l.as_slice();
+    fixed_size!(n, |n| cholesky_solve_impl(s, b, n));
+}
+
+#[inline(always)]
+fn cholesky_solve_impl(s: &[f64], b: &mut [f64], n: usize) {
+    let s = &s[..n * n];
     let b = &mut b[..n];
     // Forward: L z = b, column-oriented.
     for j in 0..n {
         let col = &s[j * n..(j + 1) * n];
         let zj = b[j] / col[j];
         b[j] = zj;
-        if zj != 0.0 {
-            for (x, &lij) in b[j + 1..].iter_mut().zip(&col[j + 1..]) {
-                *x -= lij * zj;
-            }
+        for (x, &lij) in b[j + 1..].iter_mut().zip(&col[j + 1..]) {
+            *x -= lij * zj;
         }
     }
     // Backward: Lᵀ y = z, row i of Lᵀ is column i of L.
@@ -92,12 +143,15 @@ pub fn is_diagonal(a: &DMatrix<f64>) -> bool {
 pub fn mat_vec(m: &DMatrix<f64>, v: &[f64], out: &mut [f64]) {
     let (r, c) = m.shape();
     let s = m.as_slice();
+    fixed_size2!(r, c, |r, c| mat_vec_impl(s, r, c, v, out));
+}
+
+#[inline(always)]
+fn mat_vec_impl(s: &[f64], r: usize, c: usize, v: &[f64], out: &mut [f64]) {
+    let s = &s[..r * c];
     let out = &mut out[..r];
     out.fill(0.0);
     for (j, &vj) in v[..c].iter().enumerate() {
-        if vj == 0.0 {
-            continue;
-        }
         for (o, &mij) in out.iter_mut().zip(&s[j * r..(j + 1) * r]) {
             *o += mij * vj;
         }
@@ -109,6 +163,12 @@ pub fn mat_vec(m: &DMatrix<f64>, v: &[f64], out: &mut [f64]) {
 pub fn mat_tr_vec(m: &DMatrix<f64>, v: &[f64], out: &mut [f64]) {
     let (r, c) = m.shape();
     let s = m.as_slice();
+    fixed_size2!(r, c, |r, c| mat_tr_vec_impl(s, r, c, v, out));
+}
+
+#[inline(always)]
+fn mat_tr_vec_impl(s: &[f64], r: usize, c: usize, v: &[f64], out: &mut [f64]) {
+    let s = &s[..r * c];
     let v = &v[..r];
     for (j, o) in out[..c].iter_mut().enumerate() {
         *o = s[j * r..(j + 1) * r]
@@ -119,8 +179,54 @@ pub fn mat_tr_vec(m: &DMatrix<f64>, v: &[f64], out: &mut [f64]) {
     }
 }
 
-/// `out = A B + λ² I` for `A` (`m × n`) and `B` (`n × m`); with `b = None`, `B = Aᵀ`.
+/// The lower triangle (diagonal included) of `out = A B + λ² I` for `A` (`m × n`) and `B`
+/// (`n × m`); with `b = None`, `B = Aᵀ`. The strict upper triangle of `out` is not written:
+/// this is for a symmetric product that [`cholesky_in_place`] factors next (it reads only the
+/// lower triangle), and it is half the work of the full product. Each entry is summed in the
+/// same order as the full product would sum it.
 #[inline]
+pub fn gram_lower(
+    a: &DMatrix<f64>,
+    b: Option<&DMatrix<f64>>,
+    lambda2: f64,
+    out: &mut DMatrix<f64>,
+) {
+    let (m, n) = a.shape();
+    let sa = a.as_slice();
+    let sb = b.map(|b| b.as_slice());
+    let so = out.as_mut_slice();
+    fixed_size2!(m, n, |m, n| gram_lower_impl(sa, sb, m, n, lambda2, so));
+}
+
+#[inline(always)]
+fn gram_lower_impl(
+    sa: &[f64],
+    sb: Option<&[f64]>,
+    m: usize,
+    n: usize,
+    lambda2: f64,
+    so: &mut [f64],
+) {
+    let sa = &sa[..m * n];
+    let so = &mut so[..m * m];
+    for c in 0..m {
+        let oc = &mut so[c * m + c..(c + 1) * m];
+        oc.fill(0.0);
+        for k in 0..n {
+            let bkc = match sb {
+                Some(sb) => sb[k + c * n],
+                None => sa[c + k * m],
+            };
+            for (o, &ark) in oc.iter_mut().zip(&sa[k * m + c..(k + 1) * m]) {
+                *o += ark * bkc;
+            }
+        }
+        oc[0] += lambda2;
+    }
+}
+
+/// `out = A B + λ² I` for `A` (`m × n`) and `B` (`n × m`); with `b = None`, `B = Aᵀ`.
+#[cfg(test)]
 pub fn gram(a: &DMatrix<f64>, b: Option<&DMatrix<f64>>, lambda2: f64, out: &mut DMatrix<f64>) {
     let (m, n) = a.shape();
     let sa = a.as_slice();
@@ -133,9 +239,6 @@ pub fn gram(a: &DMatrix<f64>, b: Option<&DMatrix<f64>>, lambda2: f64, out: &mut 
                 Some(b) => b.as_slice()[k + c * n],
                 None => sa[c + k * m],
             };
-            if bkc == 0.0 {
-                continue;
-            }
             for (o, &ark) in oc.iter_mut().zip(&sa[k * m..(k + 1) * m]) {
                 *o += ark * bkc;
             }
@@ -206,5 +309,73 @@ mod tests {
         assert!((g - &m * m.transpose()).abs().max() < 1e-14);
         assert!(is_diagonal(&DMatrix::from_diagonal_element(3, 3, 2.0)));
         assert!(!is_diagonal(&(m.transpose() * &m)));
+    }
+
+    /// A deterministic `r × c` matrix with entries in about [−1, 1].
+    fn sample(r: usize, c: usize, seed: f64) -> DMatrix<f64> {
+        DMatrix::from_fn(r, c, |i, j| {
+            libm::sin(seed + 1.7 * i as f64 + 0.9 * j as f64 + 0.3)
+        })
+    }
+
+    #[test]
+    fn every_size_fixed_or_not_matches_nalgebra() {
+        // Sizes 1-9 cover the fixed-size arms (1, 2, 3, 6, 7) and the variable-size one
+        // (4, 5, 8, 9) of every routine; shapes (m, n) likewise.
+        for n in 1..=9 {
+            for m in 1..=9 {
+                let a = sample(m, n, (m * 10 + n) as f64);
+                let v = sample(n, 1, 0.5);
+                let w = sample(m, 1, 1.5);
+                let mut out = vec![0.0; m];
+                mat_vec(&a, v.as_slice(), &mut out);
+                let r = &a * &v;
+                assert!(out.iter().zip(r.iter()).all(|(x, y)| (x - y).abs() < 1e-13));
+                let mut out = vec![0.0; n];
+                mat_tr_vec(&a, w.as_slice(), &mut out);
+                let r = a.transpose() * &w;
+                assert!(out.iter().zip(r.iter()).all(|(x, y)| (x - y).abs() < 1e-13));
+                // Lower triangle of A B + λ²I and of A Aᵀ + λ²I, with the full product's sums.
+                let b = sample(n, m, 2.5);
+                for (bm, reference) in [
+                    (Some(&b), &a * &b + DMatrix::identity(m, m) * 0.3),
+                    (None, &a * a.transpose() + DMatrix::identity(m, m) * 0.3),
+                ] {
+                    let mut full = DMatrix::zeros(m, m);
+                    gram(&a, bm, 0.3, &mut full);
+                    let mut lower = DMatrix::from_element(m, m, 7.0);
+                    gram_lower(&a, bm, 0.3, &mut lower);
+                    for c in 0..m {
+                        for r in 0..m {
+                            if r >= c {
+                                assert_eq!(lower[(r, c)], full[(r, c)]);
+                                assert!((lower[(r, c)] - reference[(r, c)]).abs() < 1e-13);
+                            } else {
+                                assert_eq!(lower[(r, c)], 7.0, "upper triangle not written");
+                            }
+                        }
+                    }
+                }
+            }
+            // Cholesky and solve of an SPD matrix of size n against nalgebra's.
+            let g = sample(n, n + 2, n as f64);
+            let spd = &g * g.transpose() + DMatrix::identity(n, n) * 0.1;
+            let mut l = spd.clone();
+            assert!(cholesky_in_place(&mut l));
+            let reference = spd.clone().cholesky().unwrap();
+            let lr = reference.l();
+            for c in 0..n {
+                for r in c..n {
+                    assert!((l[(r, c)] - lr[(r, c)]).abs() < 1e-12);
+                }
+            }
+            let b = sample(n, 1, 4.0);
+            let mut y = b.as_slice().to_vec();
+            cholesky_solve_in_place(&l, &mut y);
+            let yr = reference.solve(&b);
+            assert!(y.iter().zip(yr.iter()).all(|(x, r)| (x - r).abs() < 1e-10));
+            let mut bad = -spd;
+            assert!(!cholesky_in_place(&mut bad));
+        }
     }
 }

@@ -21,7 +21,8 @@ use nalgebra::DMatrix;
 
 use crate::controller::{AxisMode, TickOutput};
 use crate::linalg::{
-    cholesky_in_place, cholesky_solve_in_place, gram, is_diagonal, mat_tr_vec, mat_vec,
+    cholesky_in_place, cholesky_solve_in_place, fixed_size2, gram_lower, is_diagonal, mat_tr_vec,
+    mat_vec,
 };
 use crate::params::{ConvergenceLaw, UmcParams};
 use crate::plugin::KinematicsFault;
@@ -99,7 +100,8 @@ pub fn reaction_observer(
 }
 
 /// Maps an estimated joint torque to the task: $\hat F = (JJ^T + \lambda^2 I)^{-1} J \hat T^e$
-/// (N, N·m). `jj` (`m × m`) is overwritten with the factor.
+/// (N, N·m). The lower triangle of `jj` (`m × m`) is overwritten with the factor (the strict
+/// upper triangle is not used).
 ///
 /// # Errors
 /// [`KinematicsFault::Singular`] if $JJ^T + \lambda^2 I$ is not positive definite.
@@ -111,7 +113,7 @@ pub fn task_force(
     jj: &mut DMatrix<f64>,
     force: &mut [f64],
 ) -> Result<(), KinematicsFault> {
-    gram(jac, None, lambda2, jj);
+    gram_lower(jac, None, lambda2, jj);
     if !cholesky_in_place(jj) {
         return Err(KinematicsFault::Singular);
     }
@@ -383,7 +385,15 @@ impl InertiaFactor {
     /// `out = A_n v`.
     #[inline]
     pub fn mul(&self, v: &[f64], out: &mut [f64]) {
-        mat_vec(&self.a_n, v, out);
+        if self.diagonal && self.factored {
+            // The same sums as the full product: the off-diagonal terms are zero.
+            let n = self.a_n.nrows();
+            for (i, (o, x)) in out[..n].iter_mut().zip(v).enumerate() {
+                *o = self.a_n[(i, i)] * x;
+            }
+        } else {
+            mat_vec(&self.a_n, v, out);
+        }
     }
 
     #[inline]
@@ -396,7 +406,8 @@ impl InertiaFactor {
 
 /// The pieces of the dynamically consistent pseudo-inverse
 /// $J^\# = A_n^{-1}J^T(JA_n^{-1}J^T + \lambda^2 I)^{-1}$: writes $Y = A_n^{-1}J^T$ (`y`,
-/// `n × m`) and the factor of $M = JY + \lambda^2 I$ (`mm`, `m × m`).
+/// `n × m`) and the factor of $M = JY + \lambda^2 I$ (the lower triangle of `mm`, `m × m`; its
+/// strict upper triangle is not used).
 ///
 /// # Errors
 /// [`KinematicsFault::Singular`] if $M$ is not positive definite.
@@ -409,20 +420,46 @@ pub fn consistent_inverse(
     mm: &mut DMatrix<f64>,
 ) -> Result<(), KinematicsFault> {
     let (m, n) = jac.shape();
-    // Column r of Y is A_n⁻¹ (row r of J)ᵀ: written and solved in place (Y is column-major).
     let ys = y.as_mut_slice();
-    for r in 0..m {
-        let col = &mut ys[r * n..(r + 1) * n];
-        for (c, v) in col.iter_mut().enumerate() {
-            *v = jac[(r, c)];
-        }
-        inertia.solve(col);
+    let js = jac.as_slice();
+    if inertia.diagonal {
+        let d = inertia.a_n.as_slice();
+        fixed_size2!(m, n, |m, n| y_diagonal(js, d, m, n, ys));
+    } else {
+        fixed_size2!(m, n, |m, n| y_cholesky(js, &inertia.chol, m, n, ys));
     }
-    gram(jac, Some(y), lambda2, mm);
+    // M is symmetric and only its lower triangle is factored and read.
+    gram_lower(jac, Some(y), lambda2, mm);
     if !cholesky_in_place(mm) {
         return Err(KinematicsFault::Singular);
     }
     Ok(())
+}
+
+/// $Y = A_n^{-1}J^T$ for a diagonal $A_n$ (`d`, column-major `n × n`): $Y_{cr} = J_{rc} / A_{cc}$.
+#[inline(always)]
+fn y_diagonal(js: &[f64], d: &[f64], m: usize, n: usize, ys: &mut [f64]) {
+    let (js, d, ys) = (&js[..m * n], &d[..n * n], &mut ys[..m * n]);
+    for r in 0..m {
+        for c in 0..n {
+            ys[r * n + c] = js[r + c * m] / d[c * n + c];
+        }
+    }
+}
+
+/// $Y = A_n^{-1}J^T$ with the Cholesky factor `chol` of $A_n$: column r of Y is
+/// $A_n^{-1}$ (row r of J)ᵀ, written and solved in place (Y and J are column-major).
+#[inline(always)]
+fn y_cholesky(js: &[f64], chol: &DMatrix<f64>, m: usize, n: usize, ys: &mut [f64]) {
+    let (js, ys) = (&js[..m * n], &mut ys[..m * n]);
+    for r in 0..m {
+        for c in 0..n {
+            ys[r * n + c] = js[r + c * m];
+        }
+    }
+    for col in ys.chunks_exact_mut(n) {
+        cholesky_solve_in_place(chol, col);
+    }
 }
 
 /// Solves $M y = b$ in place with the factor of $M = JA_n^{-1}J^T + \lambda^2 I$ from
@@ -451,15 +488,23 @@ pub fn resolve(
     qdd_des: &mut [f64],
 ) {
     let m = jac.nrows();
-    tmp_m[..m].copy_from_slice(&xdd_des[..m]);
-    cholesky_solve_in_place(mm, tmp_m);
-    mat_vec(y, tmp_m, qdd_des);
-    if let Some(q0) = qdd_0 {
-        mat_vec(jac, q0, tmp_m);
-        cholesky_solve_in_place(mm, tmp_m);
-        mat_vec(y, tmp_m, tmp_n);
-        for ((o, a), b) in qdd_des.iter_mut().zip(q0).zip(tmp_n.iter()) {
-            *o += a - b;
+    match qdd_0 {
+        None => {
+            tmp_m[..m].copy_from_slice(&xdd_des[..m]);
+            cholesky_solve_in_place(mm, tmp_m);
+            mat_vec(y, tmp_m, qdd_des);
+        }
+        Some(q0) => {
+            // One solve for both: q̈ = q̈₀ + Y M⁻¹ (ẍ − J q̈₀).
+            mat_vec(jac, q0, tmp_m);
+            for (t, x) in tmp_m[..m].iter_mut().zip(xdd_des) {
+                *t = x - *t;
+            }
+            cholesky_solve_in_place(mm, tmp_m);
+            mat_vec(y, tmp_m, tmp_n);
+            for ((o, a), b) in qdd_des.iter_mut().zip(q0).zip(tmp_n.iter()) {
+                *o = a + b;
+            }
         }
     }
 }
