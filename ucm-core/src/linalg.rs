@@ -11,8 +11,9 @@
 //! are unrolled and the bounds checks folded away, as with const generics, without changing
 //! the runtime-sized API. Any other size runs the same body with the size as a variable. The
 //! operations and their order are the same for every size, so the results are bitwise equal.
-//! The inner loops have no data-dependent branches (no skipping of zero entries), so that the
-//! fixed-size loops compile to straight-line multiply-adds.
+//! The loops are plain index loops (dot products in a fixed order) without data-dependent
+//! branches (no skipping of zero entries), so that the fixed-size ones compile to straight-line
+//! multiply-adds.
 
 use nalgebra::DMatrix;
 
@@ -67,30 +68,26 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
 fn cholesky_impl(s: &mut [f64], n: usize) -> bool {
     let s = &mut s[..n * n];
     for j in 0..n {
-        let (left, right) = s.split_at_mut(j * n);
-        let col_j = &mut right[..n];
         // d = a_jj − Σ_k l_jk²
-        let mut d = col_j[j];
+        let mut d = s[j * n + j];
         for k in 0..j {
-            let l = left[k * n + j];
+            let l = s[k * n + j];
             d -= l * l;
         }
-        if d.is_nan() || d <= 0.0 || !d.is_finite() {
+        // Not positive, NaN or infinite.
+        if !(d > 0.0 && d <= f64::MAX) {
             return false;
         }
         let d = libm::sqrt(d);
-        col_j[j] = d;
-        // l_ij = (a_ij − Σ_k l_ik l_jk) / d for i > j, column by column of L.
-        for k in 0..j {
-            let col_k = &left[k * n..(k + 1) * n];
-            let ljk = col_k[j];
-            for (x, &lik) in col_j[j + 1..].iter_mut().zip(&col_k[j + 1..]) {
-                *x -= lik * ljk;
-            }
-        }
+        s[j * n + j] = d;
+        // l_ij = (a_ij − Σ_k l_ik l_jk) / d for i > j (the sums in the order of k).
         let inv = 1.0 / d;
-        for x in col_j[j + 1..].iter_mut() {
-            *x *= inv;
+        for i in j + 1..n {
+            let mut x = s[j * n + i];
+            for k in 0..j {
+                x -= s[k * n + i] * s[k * n + j];
+            }
+            s[j * n + i] = x * inv;
         }
     }
     true
@@ -108,23 +105,21 @@ pub fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut [f64]) {
 fn cholesky_solve_impl(s: &[f64], b: &mut [f64], n: usize) {
     let s = &s[..n * n];
     let b = &mut b[..n];
-    // Forward: L z = b, column-oriented.
-    for j in 0..n {
-        let col = &s[j * n..(j + 1) * n];
-        let zj = b[j] / col[j];
-        b[j] = zj;
-        for (x, &lij) in b[j + 1..].iter_mut().zip(&col[j + 1..]) {
-            *x -= lij * zj;
+    // Forward: L z = b.
+    for i in 0..n {
+        let mut acc = b[i];
+        for j in 0..i {
+            acc -= s[j * n + i] * b[j];
         }
+        b[i] = acc / s[i * n + i];
     }
     // Backward: Lᵀ y = z, row i of Lᵀ is column i of L.
     for i in (0..n).rev() {
-        let col = &s[i * n..(i + 1) * n];
         let mut acc = b[i];
-        for (&lki, &yk) in col[i + 1..].iter().zip(&b[i + 1..]) {
-            acc -= lki * yk;
+        for k in i + 1..n {
+            acc -= s[i * n + k] * b[k];
         }
-        b[i] = acc / col[i];
+        b[i] = acc / s[i * n + i];
     }
 }
 
@@ -148,13 +143,13 @@ pub fn mat_vec(m: &DMatrix<f64>, v: &[f64], out: &mut [f64]) {
 
 #[inline(always)]
 fn mat_vec_impl(s: &[f64], r: usize, c: usize, v: &[f64], out: &mut [f64]) {
-    let s = &s[..r * c];
-    let out = &mut out[..r];
-    out.fill(0.0);
-    for (j, &vj) in v[..c].iter().enumerate() {
-        for (o, &mij) in out.iter_mut().zip(&s[j * r..(j + 1) * r]) {
-            *o += mij * vj;
+    let (s, v, out) = (&s[..r * c], &v[..c], &mut out[..r]);
+    for i in 0..r {
+        let mut acc = 0.0;
+        for j in 0..c {
+            acc += s[j * r + i] * v[j];
         }
+        out[i] = acc;
     }
 }
 
@@ -168,14 +163,13 @@ pub fn mat_tr_vec(m: &DMatrix<f64>, v: &[f64], out: &mut [f64]) {
 
 #[inline(always)]
 fn mat_tr_vec_impl(s: &[f64], r: usize, c: usize, v: &[f64], out: &mut [f64]) {
-    let s = &s[..r * c];
-    let v = &v[..r];
-    for (j, o) in out[..c].iter_mut().enumerate() {
-        *o = s[j * r..(j + 1) * r]
-            .iter()
-            .zip(v)
-            .map(|(a, b)| a * b)
-            .sum();
+    let (s, v, out) = (&s[..r * c], &v[..r], &mut out[..c]);
+    for j in 0..c {
+        let mut acc = 0.0;
+        for i in 0..r {
+            acc += s[j * r + i] * v[i];
+        }
+        out[j] = acc;
     }
 }
 
@@ -207,21 +201,33 @@ fn gram_lower_impl(
     lambda2: f64,
     so: &mut [f64],
 ) {
-    let sa = &sa[..m * n];
-    let so = &mut so[..m * m];
-    for c in 0..m {
-        let oc = &mut so[c * m + c..(c + 1) * m];
-        oc.fill(0.0);
-        for k in 0..n {
-            let bkc = match sb {
-                Some(sb) => sb[k + c * n],
-                None => sa[c + k * m],
-            };
-            for (o, &ark) in oc.iter_mut().zip(&sa[k * m + c..(k + 1) * m]) {
-                *o += ark * bkc;
+    let (sa, so) = (&sa[..m * n], &mut so[..m * m]);
+    match sb {
+        Some(sb) => {
+            let sb = &sb[..m * n];
+            for c in 0..m {
+                for i in c..m {
+                    let mut acc = 0.0;
+                    for k in 0..n {
+                        acc += sa[k * m + i] * sb[c * n + k];
+                    }
+                    so[c * m + i] = acc;
+                }
+                so[c * m + c] += lambda2;
             }
         }
-        oc[0] += lambda2;
+        None => {
+            for c in 0..m {
+                for i in c..m {
+                    let mut acc = 0.0;
+                    for k in 0..n {
+                        acc += sa[k * m + i] * sa[k * m + c];
+                    }
+                    so[c * m + i] = acc;
+                }
+                so[c * m + c] += lambda2;
+            }
+        }
     }
 }
 
