@@ -473,7 +473,9 @@ pub fn solve_task(mm: &DMatrix<f64>, b: &mut [f64]) {
 /// Resolution to joint acceleration: $\ddot q^{des} = Y M^{-1}\ddot x^{des} + N\ddot q_0$ with
 /// the null-space projection $N\ddot q_0 = \ddot q_0 - YM^{-1}J\ddot q_0$ of the posture
 /// acceleration `qdd_0` (`None`: no null-space task), `y` and `mm` from
-/// [`consistent_inverse`]. `tmp_m` (length `m`) and `tmp_n` (length `n`) are scratch; with
+/// [`consistent_inverse`], computed with one solve as
+/// $\ddot q^{des} = \ddot q_0 + YM^{-1}(\ddot x^{des} - J\ddot q_0)$.
+/// `tmp_m` (length `m`) and `tmp_n` (length `n`) are scratch; with
 /// `qdd_0 = Some(_)` its buffer must not alias them.
 #[allow(clippy::too_many_arguments)]
 #[inline]
