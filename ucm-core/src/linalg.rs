@@ -3,8 +3,53 @@
 //! nalgebra's `cholesky()` and `try_inverse()` clone their input; the tick needs a factorisation
 //! in place. These routines work on column-major `DMatrix` storage (through its slice, to keep
 //! the inner loops free of two-dimensional bounds checks) and never allocate.
+//!
+//! Fixed sizes: every routine is one `#[inline(always)]` body, and the public function calls
+//! it through [`fixed_size!`] / [`fixed_size2!`] with the dimension as a literal for the sizes
+//! the shipped robots have (1, 2, 3, 6 and 7; the task × joint pairs of the pantograph, the
+//! 3- and 6-D tasks of 6- and 7-joint arms). Each such call is compiled for its size: the loops
+//! are unrolled and the bounds checks folded away, as with const generics, without changing
+//! the runtime-sized API. Any other size runs the same body with the size as a variable. The
+//! operations and their order are the same for every size, so the results are bitwise equal.
+//! The loops are plain index loops (dot products in a fixed order) without data-dependent
+//! branches (no skipping of zero entries), so that the fixed-size ones compile to straight-line
+//! multiply-adds.
 
 use nalgebra::DMatrix;
+
+/// `$f(n)` with `n` a literal for the sizes the shipped robots have (module docs).
+macro_rules! fixed_size {
+    ($n:expr, $f:expr) => {
+        match $n {
+            1 => $f(1),
+            2 => $f(2),
+            3 => $f(3),
+            6 => $f(6),
+            7 => $f(7),
+            n => $f(n),
+        }
+    };
+}
+
+/// `$f(r, c)` with `(r, c)` literals for the (task, joint) and square shapes the shipped robots
+/// have (module docs).
+macro_rules! fixed_size2 {
+    ($r:expr, $c:expr, $f:expr) => {
+        match ($r, $c) {
+            (1, 1) => $f(1, 1),
+            (2, 2) => $f(2, 2),
+            (3, 3) => $f(3, 3),
+            (3, 6) => $f(3, 6),
+            (3, 7) => $f(3, 7),
+            (6, 6) => $f(6, 6),
+            (6, 7) => $f(6, 7),
+            (7, 7) => $f(7, 7),
+            (r, c) => $f(r, c),
+        }
+    };
+}
+
+pub(crate) use fixed_size2;
 
 /// Cholesky factorisation in place: on success the lower triangle of `a` holds `L` with
 /// `A = L Lᵀ` (the strict upper triangle is left untouched). Returns `false` if `a` is not
@@ -16,34 +61,33 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
         return false;
     }
     let s = a.as_mut_slice();
+    fixed_size!(n, |n| cholesky_impl(s, n))
+}
+
+#[inline(always)]
+fn cholesky_impl(s: &mut [f64], n: usize) -> bool {
+    let s = &mut s[..n * n];
     for j in 0..n {
-        let (left, right) = s.split_at_mut(j * n);
-        let col_j = &mut right[..n];
         // d = a_jj − Σ_k l_jk²
-        let mut d = col_j[j];
+        let mut d = s[j * n + j];
         for k in 0..j {
-            let l = left[k * n + j];
+            let l = s[k * n + j];
             d -= l * l;
         }
-        if d.is_nan() || d <= 0.0 || !d.is_finite() {
+        // Not positive, NaN or infinite.
+        if !(d > 0.0 && d <= f64::MAX) {
             return false;
         }
         let d = libm::sqrt(d);
-        col_j[j] = d;
-        // l_ij = (a_ij − Σ_k l_ik l_jk) / d for i > j, column by column of L.
-        for k in 0..j {
-            let col_k = &left[k * n..(k + 1) * n];
-            let ljk = col_k[j];
-            if ljk == 0.0 {
-                continue;
-            }
-            for (x, &lik) in col_j[j + 1..].iter_mut().zip(&col_k[j + 1..]) {
-                *x -= lik * ljk;
-            }
-        }
+        s[j * n + j] = d;
+        // l_ij = (a_ij − Σ_k l_ik l_jk) / d for i > j (the sums in the order of k).
         let inv = 1.0 / d;
-        for x in col_j[j + 1..].iter_mut() {
-            *x *= inv;
+        for i in j + 1..n {
+            let mut x = s[j * n + i];
+            for k in 0..j {
+                x -= s[k * n + i] * s[k * n + j];
+            }
+            s[j * n + i] = x * inv;
         }
     }
     true
@@ -54,26 +98,28 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
 pub fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut [f64]) {
     let n = l.nrows();
     let s = l.as_slice();
+    fixed_size!(n, |n| cholesky_solve_impl(s, b, n));
+}
+
+#[inline(always)]
+fn cholesky_solve_impl(s: &[f64], b: &mut [f64], n: usize) {
+    let s = &s[..n * n];
     let b = &mut b[..n];
-    // Forward: L z = b, column-oriented.
-    for j in 0..n {
-        let col = &s[j * n..(j + 1) * n];
-        let zj = b[j] / col[j];
-        b[j] = zj;
-        if zj != 0.0 {
-            for (x, &lij) in b[j + 1..].iter_mut().zip(&col[j + 1..]) {
-                *x -= lij * zj;
-            }
+    // Forward: L z = b.
+    for i in 0..n {
+        let mut acc = b[i];
+        for j in 0..i {
+            acc -= s[j * n + i] * b[j];
         }
+        b[i] = acc / s[i * n + i];
     }
     // Backward: Lᵀ y = z, row i of Lᵀ is column i of L.
     for i in (0..n).rev() {
-        let col = &s[i * n..(i + 1) * n];
         let mut acc = b[i];
-        for (&lki, &yk) in col[i + 1..].iter().zip(&b[i + 1..]) {
-            acc -= lki * yk;
+        for k in i + 1..n {
+            acc -= s[i * n + k] * b[k];
         }
-        b[i] = acc / col[i];
+        b[i] = acc / s[i * n + i];
     }
 }
 
@@ -92,15 +138,18 @@ pub fn is_diagonal(a: &DMatrix<f64>) -> bool {
 pub fn mat_vec(m: &DMatrix<f64>, v: &[f64], out: &mut [f64]) {
     let (r, c) = m.shape();
     let s = m.as_slice();
-    let out = &mut out[..r];
-    out.fill(0.0);
-    for (j, &vj) in v[..c].iter().enumerate() {
-        if vj == 0.0 {
-            continue;
+    fixed_size2!(r, c, |r, c| mat_vec_impl(s, r, c, v, out));
+}
+
+#[inline(always)]
+fn mat_vec_impl(s: &[f64], r: usize, c: usize, v: &[f64], out: &mut [f64]) {
+    let (s, v, out) = (&s[..r * c], &v[..c], &mut out[..r]);
+    for i in 0..r {
+        let mut acc = 0.0;
+        for j in 0..c {
+            acc += s[j * r + i] * v[j];
         }
-        for (o, &mij) in out.iter_mut().zip(&s[j * r..(j + 1) * r]) {
-            *o += mij * vj;
-        }
+        out[i] = acc;
     }
 }
 
@@ -109,18 +158,81 @@ pub fn mat_vec(m: &DMatrix<f64>, v: &[f64], out: &mut [f64]) {
 pub fn mat_tr_vec(m: &DMatrix<f64>, v: &[f64], out: &mut [f64]) {
     let (r, c) = m.shape();
     let s = m.as_slice();
-    let v = &v[..r];
-    for (j, o) in out[..c].iter_mut().enumerate() {
-        *o = s[j * r..(j + 1) * r]
-            .iter()
-            .zip(v)
-            .map(|(a, b)| a * b)
-            .sum();
+    fixed_size2!(r, c, |r, c| mat_tr_vec_impl(s, r, c, v, out));
+}
+
+#[inline(always)]
+fn mat_tr_vec_impl(s: &[f64], r: usize, c: usize, v: &[f64], out: &mut [f64]) {
+    let (s, v, out) = (&s[..r * c], &v[..r], &mut out[..c]);
+    for j in 0..c {
+        let mut acc = 0.0;
+        for i in 0..r {
+            acc += s[j * r + i] * v[i];
+        }
+        out[j] = acc;
+    }
+}
+
+/// The lower triangle (diagonal included) of `out = A B + λ² I` for `A` (`m × n`) and `B`
+/// (`n × m`); with `b = None`, `B = Aᵀ`. The strict upper triangle of `out` is not written:
+/// this is for a symmetric product that [`cholesky_in_place`] factors next (it reads only the
+/// lower triangle), and it is half the work of the full product. Each entry is summed in the
+/// same order as the full product would sum it.
+#[inline]
+pub fn gram_lower(
+    a: &DMatrix<f64>,
+    b: Option<&DMatrix<f64>>,
+    lambda2: f64,
+    out: &mut DMatrix<f64>,
+) {
+    let (m, n) = a.shape();
+    let sa = a.as_slice();
+    let sb = b.map(|b| b.as_slice());
+    let so = out.as_mut_slice();
+    fixed_size2!(m, n, |m, n| gram_lower_impl(sa, sb, m, n, lambda2, so));
+}
+
+#[inline(always)]
+fn gram_lower_impl(
+    sa: &[f64],
+    sb: Option<&[f64]>,
+    m: usize,
+    n: usize,
+    lambda2: f64,
+    so: &mut [f64],
+) {
+    let (sa, so) = (&sa[..m * n], &mut so[..m * m]);
+    match sb {
+        Some(sb) => {
+            let sb = &sb[..m * n];
+            for c in 0..m {
+                for i in c..m {
+                    let mut acc = 0.0;
+                    for k in 0..n {
+                        acc += sa[k * m + i] * sb[c * n + k];
+                    }
+                    so[c * m + i] = acc;
+                }
+                so[c * m + c] += lambda2;
+            }
+        }
+        None => {
+            for c in 0..m {
+                for i in c..m {
+                    let mut acc = 0.0;
+                    for k in 0..n {
+                        acc += sa[k * m + i] * sa[k * m + c];
+                    }
+                    so[c * m + i] = acc;
+                }
+                so[c * m + c] += lambda2;
+            }
+        }
     }
 }
 
 /// `out = A B + λ² I` for `A` (`m × n`) and `B` (`n × m`); with `b = None`, `B = Aᵀ`.
-#[inline]
+#[cfg(test)]
 pub fn gram(a: &DMatrix<f64>, b: Option<&DMatrix<f64>>, lambda2: f64, out: &mut DMatrix<f64>) {
     let (m, n) = a.shape();
     let sa = a.as_slice();
@@ -133,9 +245,6 @@ pub fn gram(a: &DMatrix<f64>, b: Option<&DMatrix<f64>>, lambda2: f64, out: &mut 
                 Some(b) => b.as_slice()[k + c * n],
                 None => sa[c + k * m],
             };
-            if bkc == 0.0 {
-                continue;
-            }
             for (o, &ark) in oc.iter_mut().zip(&sa[k * m..(k + 1) * m]) {
                 *o += ark * bkc;
             }
@@ -206,5 +315,73 @@ mod tests {
         assert!((g - &m * m.transpose()).abs().max() < 1e-14);
         assert!(is_diagonal(&DMatrix::from_diagonal_element(3, 3, 2.0)));
         assert!(!is_diagonal(&(m.transpose() * &m)));
+    }
+
+    /// A deterministic `r × c` matrix with entries in about [−1, 1].
+    fn sample(r: usize, c: usize, seed: f64) -> DMatrix<f64> {
+        DMatrix::from_fn(r, c, |i, j| {
+            libm::sin(seed + 1.7 * i as f64 + 0.9 * j as f64 + 0.3)
+        })
+    }
+
+    #[test]
+    fn every_size_fixed_or_not_matches_nalgebra() {
+        // Sizes 1-9 cover the fixed-size arms (1, 2, 3, 6, 7) and the variable-size one
+        // (4, 5, 8, 9) of every routine; shapes (m, n) likewise.
+        for n in 1..=9 {
+            for m in 1..=9 {
+                let a = sample(m, n, (m * 10 + n) as f64);
+                let v = sample(n, 1, 0.5);
+                let w = sample(m, 1, 1.5);
+                let mut out = vec![0.0; m];
+                mat_vec(&a, v.as_slice(), &mut out);
+                let r = &a * &v;
+                assert!(out.iter().zip(r.iter()).all(|(x, y)| (x - y).abs() < 1e-13));
+                let mut out = vec![0.0; n];
+                mat_tr_vec(&a, w.as_slice(), &mut out);
+                let r = a.transpose() * &w;
+                assert!(out.iter().zip(r.iter()).all(|(x, y)| (x - y).abs() < 1e-13));
+                // Lower triangle of A B + λ²I and of A Aᵀ + λ²I, with the full product's sums.
+                let b = sample(n, m, 2.5);
+                for (bm, reference) in [
+                    (Some(&b), &a * &b + DMatrix::identity(m, m) * 0.3),
+                    (None, &a * a.transpose() + DMatrix::identity(m, m) * 0.3),
+                ] {
+                    let mut full = DMatrix::zeros(m, m);
+                    gram(&a, bm, 0.3, &mut full);
+                    let mut lower = DMatrix::from_element(m, m, 7.0);
+                    gram_lower(&a, bm, 0.3, &mut lower);
+                    for c in 0..m {
+                        for r in 0..m {
+                            if r >= c {
+                                assert_eq!(lower[(r, c)], full[(r, c)]);
+                                assert!((lower[(r, c)] - reference[(r, c)]).abs() < 1e-13);
+                            } else {
+                                assert_eq!(lower[(r, c)], 7.0, "upper triangle not written");
+                            }
+                        }
+                    }
+                }
+            }
+            // Cholesky and solve of an SPD matrix of size n against nalgebra's.
+            let g = sample(n, n + 2, n as f64);
+            let spd = &g * g.transpose() + DMatrix::identity(n, n) * 0.1;
+            let mut l = spd.clone();
+            assert!(cholesky_in_place(&mut l));
+            let reference = spd.clone().cholesky().unwrap();
+            let lr = reference.l();
+            for c in 0..n {
+                for r in c..n {
+                    assert!((l[(r, c)] - lr[(r, c)]).abs() < 1e-12);
+                }
+            }
+            let b = sample(n, 1, 4.0);
+            let mut y = b.as_slice().to_vec();
+            cholesky_solve_in_place(&l, &mut y);
+            let yr = reference.solve(&b);
+            assert!(y.iter().zip(yr.iter()).all(|(x, r)| (x - r).abs() < 1e-10));
+            let mut bad = -spd;
+            assert!(!cholesky_in_place(&mut bad));
+        }
     }
 }
