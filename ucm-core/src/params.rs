@@ -154,14 +154,53 @@ pub struct StiffnessScheduling {
     /// Bandwidth of the stiffness estimate, rad/s: `K̂_e = LPF(F̃ x̃) / LPF(x̃²)`, `x̃`, `F̃` the
     /// task position and contact force high-passed at this bandwidth, accumulated while the
     /// axis is in force mode and the force exceeds a quarter of its reference. Default 100
-    /// (measured on Exp-1 at 50 kN/m with the F/T sensor model: 20 gives force error 0.71,
-    /// 100 gives 0.051, 300 gives 0.058, 1000 gives 0.19).
+    /// (measured on Exp-1 at 50 kN/m with the F/T sensor model, `docs/robustness.md`: 20 gives
+    /// force error 0.71, 100 gives 0.060, 300 gives 0.044 and 1000 gives 0.034, but with impact
+    /// peaks of 2.7, 1.7, 2.6 and 3.0 × the reference).
     pub estimate_bandwidth: f64,
     /// Corner of the high-pass on the task velocity that the virtual damping acts on, rad/s
     /// (slow motion along a surface is not damped). Default 50.
     pub damping_highpass: f64,
     /// Largest `K̂_e / K_en`. Default 1000.
     pub max_ratio: f64,
+}
+
+/// Online correction of the reaction force observer's Coulomb friction model (issue 12,
+/// item 1; derivation and measurements: `docs/robustness.md`, "The reaction force observer
+/// with a wrong model").
+///
+/// A friction model that is wrong by `Δf_c` enters the RFOB's estimate directly as the joint
+/// torque bias `Δf_c tanh(q̇ / ε)`: the force loop then regulates the *estimate* to the
+/// reference and the true force is off by that bias mapped to the task (no loop gain or
+/// integral action can remove an error of the measurement itself). In free motion the
+/// contact torque is zero, so the RFOB's output there is the model error; this adaptation
+/// learns a Coulomb amplitude `ĉ_i` per joint from it (least mean squares on the regressor
+/// `φ_i = tanh(q̇_i / ε)`),
+///
+/// $$\hat c_{i,k+1} = \hat c_{i,k} + \gamma\,\Delta t\,\hat T^e_{i,k}\,arphi_i,\qquad
+/// \hat T^e_i \leftarrow \hat T^e_i - \hat c_i arphi_i,$$
+///
+/// while every task axis has been in position mode for at least `hold`, last tick's force
+/// estimate is below a quarter of the smaller force reference on every axis, and only on joints
+/// with `|q̇_i| ≥ 3ε` (where `φ = ±1`: near zero speed `φ` would follow the velocity noise,
+/// which the residual also carries). It holds `ĉ` (and keeps subtracting `ĉ_i φ_i`) while any
+/// axis is in force mode, and when an axis enters force mode it rolls `ĉ` back to a snapshot
+/// taken `hold`…2 `hold` earlier, forgetting an impact that began in position mode. Used only
+/// with [`ForceSource::ReactionObserver`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrictionAdaptation {
+    /// On or off (default `false`, the paper's RFOB; the pantograph scenarios of
+    /// `ucm-robots` turn it on).
+    pub enabled: bool,
+    /// Adaptation gain `γ`, 1/s: the error of `ĉ` decays as `e^{-γ φ² t}` in free motion.
+    /// Default 30 (a 33 ms time constant at full speed).
+    pub rate: f64,
+    /// Velocity scale `ε` of the regressor `tanh(q̇ / ε)`, rad/s (m/s on prismatic joints).
+    /// Default 0.05 (about 2.5 × the velocity noise of an encoder estimate).
+    pub smoothing: f64,
+    /// Time every task axis must have spent in position mode before `ĉ` adapts, s (a contact
+    /// being released is not free motion yet). Default 0.05.
+    pub hold: f64,
 }
 
 /// All controller parameters. Build with [`UmcParams::new`] or [`UmcParams::paper_table1`],
@@ -234,6 +273,8 @@ pub struct UmcParams {
     pub rfob_inertia_fraction: f64,
     /// Contact-stiffness scheduling. Default: off, `K_en = 5000 N/m`.
     pub stiffness: StiffnessScheduling,
+    /// Online correction of the RFOB's Coulomb friction model. Default: off.
+    pub rfob_friction: FrictionAdaptation,
 }
 
 impl UmcParams {
@@ -277,6 +318,12 @@ impl UmcParams {
                 damping_highpass: 50.0,
                 max_ratio: 1000.0,
             },
+            rfob_friction: FrictionAdaptation {
+                enabled: false,
+                rate: 30.0,
+                smoothing: 0.05,
+                hold: 0.05,
+            },
         }
     }
 
@@ -303,6 +350,7 @@ impl UmcParams {
         p.anti_windup.observe_applied_acceleration = false;
         p.soft_start_speed = vec![f64::INFINITY; 2];
         p.stiffness.enabled = false;
+        p.rfob_friction.enabled = false;
         p.rfob_inertia_fraction = 1.0;
         p
     }
@@ -431,6 +479,15 @@ impl UmcParams {
                 value: self.stiffness.max_ratio,
             });
         }
+        nonnegative("rfob_friction.rate", 0, self.rfob_friction.rate)?;
+        stable(
+            "rfob_friction.rate",
+            0,
+            self.rfob_friction.rate * self.dt,
+            1.0,
+        )?;
+        positive("rfob_friction.smoothing", 0, self.rfob_friction.smoothing)?;
+        nonnegative("rfob_friction.hold", 0, self.rfob_friction.hold)?;
         nonnegative("safe_damping", 0, self.safe_damping)?;
         match self.law {
             ConvergenceLaw::Exponential => {

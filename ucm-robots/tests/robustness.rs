@@ -166,15 +166,49 @@ fn very_stiff_contact_does_not_diverge() {
     assert_eq!(r.supervisor_faults.len(), 1);
     assert_eq!(r.supervisor_faults[0].kind, "contact_force");
     assert!(r.flags["faulted"] && metric(&r, "fault_ticks") > 0.0);
+    // Where the error comes from (docs/robustness.md): the measurement chain's lag. With the
+    // exact contact force the error at 200 kN/m falls to about 0.10, with the exact force and
+    // the exact velocity to 0.016 (1 MN/m: 0.79 and 0.24).
+    for (k, ideal_max, exact_max) in [(200_000.0, 0.15, 0.03), (1_000_000.0, 1.0, 0.3)] {
+        let ideal = run(ScenarioOptions {
+            stiffness: k,
+            force_source: ForceFeed::Ideal,
+            supervisor: Supervision::Off,
+            ..ScenarioOptions::default()
+        });
+        let exact = run(ScenarioOptions {
+            stiffness: k,
+            force_source: ForceFeed::Ideal,
+            exact_velocity: true,
+            supervisor: Supervision::Off,
+            ..ScenarioOptions::default()
+        });
+        println!("{}", line(&format!("stiffness {k}, ideal force"), &ideal));
+        println!(
+            "{}",
+            line(&format!("stiffness {k}, ideal, exact velocity"), &exact)
+        );
+        let (ei, ee) = (
+            metric(&ideal, "force_rms_error_rel"),
+            metric(&exact, "force_rms_error_rel"),
+        );
+        assert!(!diverged(&ideal) && !diverged(&exact));
+        assert!(
+            ei < ideal_max && ee < exact_max && ee < ei,
+            "{k}: {ei} {ee}"
+        );
+    }
 }
 
 /// Issue 12, item 1: the RFOB with a wrong inertia (× 0.8 … × 1.2) and a wrong friction model
-/// (× 0 … × 2) on Exp-1..3: no divergence and peak ≤ 2 everywhere; force error ≤ 0.10 with the
-/// right friction model and everywhere on Exp-1. With a friction model × 0 or × 2 six cells of
-/// Exp-2 and Exp-3 miss it (0.101 … 0.124, docs/robustness.md): bounded here by 0.13.
+/// (× 0 … × 2) on Exp-1..3: no divergence, peak ≤ 2 and force error ≤ 0.10 in every cell
+/// (docs/robustness.md). Before the friction adaptation (`UmcParams::rfob_friction`) six cells
+/// with a wrong friction model missed the error bound (0.101 … 0.124); the test also checks
+/// that the adaptation is what holds them (Exp-3, S = 0.8, friction × 0 without it: > 0.10).
 #[test]
 fn rfob_survives_a_wrong_model() {
     let mut failures = Vec::new();
+    let mut worst: f64 = 0.0;
     for s in [Scenario::exp1(), Scenario::exp2(), Scenario::exp3()] {
         for scale in [0.8, 1.0, 1.2] {
             for friction in [0.0, 1.0, 2.0] {
@@ -190,12 +224,13 @@ fn rfob_survives_a_wrong_model() {
                 .unwrap();
                 let label = format!("{} rfob S={scale} friction x{friction}", s.name);
                 println!("{}", line(&label, &r));
-                let miss = friction != 1.0 && s.name != "exp1";
-                let max_err = if miss { 0.13 } else { MAX_FORCE_ERR };
+                let e = metric(&r, "force_rms_error_rel");
+                worst = worst.max(e);
                 if diverged(&r)
+                    || r.flags["faulted"]
                     || metric(&r, "peak_force_ratio") > MAX_PEAK
-                    || metric(&r, "force_rms_error_rel").is_nan()
-                    || metric(&r, "force_rms_error_rel") > max_err
+                    || e.is_nan()
+                    || e > MAX_FORCE_ERR
                 {
                     failures.push(label);
                 }
@@ -203,6 +238,47 @@ fn rfob_survives_a_wrong_model() {
         }
     }
     assert!(failures.is_empty(), "{failures:?}");
+    // The largest cell measured 0.0769 (Exp-3, S = 0.8, friction × 2).
+    assert!(worst < 0.08, "worst cell {worst}");
+    let mut p = ucm_robots::scenario::tuned_params();
+    p.rfob_friction.enabled = false;
+    let without = run_scenario(
+        &Scenario::exp3(),
+        &ScenarioOptions {
+            force_source: ForceFeed::Rfob,
+            inertia_scale: 0.8,
+            friction_scale: 0.0,
+            params: Some(p),
+            ..ScenarioOptions::default()
+        },
+    )
+    .unwrap();
+    println!(
+        "{}",
+        line("exp3 rfob S=0.8 friction x0, no adaptation", &without)
+    );
+    assert!(metric(&without, "force_rms_error_rel") > MAX_FORCE_ERR);
+}
+
+/// Both sides of the friction adaptation's boundary (docs/robustness.md): with the friction
+/// model × 5 (a model error of four times the true Coulomb friction) Exp-1 holds the bounds; at
+/// × 6 it does not (the model's steep `tanh(q̇ / ε)` term, larger than the correction learned at
+/// speed, turns the estimate into a velocity feedback near zero speed).
+#[test]
+fn rfob_friction_boundary_both_sides() {
+    let rfob = |friction: f64| {
+        run(ScenarioOptions {
+            force_source: ForceFeed::Rfob,
+            friction_scale: friction,
+            ..ScenarioOptions::default()
+        })
+    };
+    let inside = rfob(5.0);
+    println!("{}", line("exp1 rfob friction x5", &inside));
+    assert_bounded("exp1 rfob friction x5", &inside);
+    let outside = rfob(6.0);
+    println!("{}", line("exp1 rfob friction x6", &outside));
+    assert!(metric(&outside, "force_rms_error_rel") > 0.3);
 }
 
 /// Both sides of the RFOB's inertia boundary (docs/robustness.md, "RFOB and a wrong
@@ -596,6 +672,116 @@ fn boundary_sweeps() {
             });
             let name = if rule { "rule" } else { "default" };
             row(format!("50000 {name} delay {d}"), &r);
+        }
+    }
+    // Issue 12, items 1, 2 and 7: the re-measurements of docs/robustness.md and
+    // docs/simulation.md that no CLI flag reaches (parameters of `tuned_params`).
+    let on = |s: &Scenario, o: ScenarioOptions| run_scenario(s, &o).expect("run");
+    let rfob = |p: ucm_core::UmcParams, scale: f64, friction: f64| ScenarioOptions {
+        force_source: ForceFeed::Rfob,
+        inertia_scale: scale,
+        friction_scale: friction,
+        params: Some(p),
+        ..ScenarioOptions::default()
+    };
+    println!("\nRFOB: beta x inertia scale (exp1, exp2, exp3)");
+    for beta in [0.8, 0.85, 0.87, 0.9, 1.0] {
+        for scale in [1.0, 1.2] {
+            for s in [Scenario::exp1(), Scenario::exp2(), Scenario::exp3()] {
+                let mut p = ucm_robots::scenario::tuned_params();
+                p.rfob_inertia_fraction = beta;
+                let r = on(&s, rfob(p, scale, 1.0));
+                row(format!("{} beta {beta} S {scale}", s.name), &r);
+            }
+        }
+    }
+    println!("\nRFOB: friction model scale, with and without the friction adaptation");
+    for friction in [0.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0] {
+        for adapt in [true, false] {
+            for s in [Scenario::exp1(), Scenario::exp2(), Scenario::exp3()] {
+                let mut p = ucm_robots::scenario::tuned_params();
+                p.rfob_friction.enabled = adapt;
+                let r = on(&s, rfob(p, 1.0, friction));
+                let name = if adapt { "adaptation" } else { "no adaptation" };
+                row(format!("{} friction x{friction} {name}", s.name), &r);
+            }
+        }
+    }
+    println!("\nRFOB: adaptation rate (exp3)");
+    for rate in [3.0, 10.0, 30.0, 300.0, 1000.0] {
+        let mut p = ucm_robots::scenario::tuned_params();
+        p.rfob_friction.rate = rate;
+        let r = on(&Scenario::exp3(), rfob(p, 1.0, 0.0));
+        row(format!("exp3 friction x0 rate {rate}"), &r);
+    }
+    println!("\nRFOB with the stiffness scheduling on (off by default with the RFOB)");
+    for k in [5000.0, 50_000.0] {
+        for sched in [false, true] {
+            // `controller_params` turns the scheduling off with the RFOB: build the controller
+            // here to turn it back on.
+            let s = Scenario::exp1();
+            let o = ScenarioOptions {
+                stiffness: k,
+                force_source: ForceFeed::Rfob,
+                ..ScenarioOptions::default()
+            };
+            let plant = ucm_robots::pantograph::PantographPlant::new(s.plant);
+            let mut p = s.controller_params(&o, &plant);
+            p.stiffness.enabled = sched;
+            let mut ctrl = ucm_robots::sim::UmcController::new(plant, 1.0, p.clone())
+                .and_then(|c| c.supervised(o.supervisor.limits(s.safety_limits())))
+                .expect("controller");
+            let r =
+                ucm_robots::scenario::run_with(&s, &o, &mut ctrl, &p.torque_limit).expect("run");
+            row(format!("exp1 rfob {k} scheduling {sched}"), &r);
+        }
+    }
+    println!("\nsensor: fixed alpha (scheduling off) against the scheduling");
+    for k in [5000.0, 50_000.0, 100_000.0] {
+        for sched in [false, true] {
+            let mut p = ucm_robots::scenario::tuned_params();
+            p.stiffness.enabled = sched;
+            let r = run(ScenarioOptions {
+                stiffness: k,
+                params: Some(p),
+                ..ScenarioOptions::default()
+            });
+            row(format!("exp1 {k} scheduling {sched}"), &r);
+        }
+    }
+    println!("\nstiffness estimate bandwidth (50 kN/m), velocity high-pass (at 300 rad/s)");
+    for (k, est, hp) in [
+        (50_000.0, 20.0, 50.0),
+        (50_000.0, 100.0, 50.0),
+        (50_000.0, 300.0, 50.0),
+        (50_000.0, 1000.0, 50.0),
+        (50_000.0, 300.0, 20.0),
+        (50_000.0, 300.0, 150.0),
+        (200_000.0, 300.0, 20.0),
+        (200_000.0, 300.0, 50.0),
+        (200_000.0, 300.0, 150.0),
+    ] {
+        let mut p = ucm_robots::scenario::tuned_params();
+        p.stiffness.estimate_bandwidth = est;
+        p.stiffness.damping_highpass = hp;
+        let r = run(ScenarioOptions {
+            stiffness: k,
+            params: Some(p),
+            ..ScenarioOptions::default()
+        });
+        row(format!("exp1 {k} estimate {est} high-pass {hp}"), &r);
+    }
+    println!("\nRK4 substeps: 2 (default) against 10, sensor");
+    for s in [Scenario::exp1(), Scenario::exp2(), Scenario::exp3()] {
+        for substeps in [2, 10] {
+            let r = on(
+                &s,
+                ScenarioOptions {
+                    substeps,
+                    ..ScenarioOptions::default()
+                },
+            );
+            row(format!("{} substeps {substeps}", s.name), &r);
         }
     }
 }
