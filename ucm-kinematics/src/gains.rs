@@ -71,6 +71,14 @@ pub const DEFAULT_ENVIRONMENT_DAMPING: f64 = 100.0;
 /// rad/s.
 pub const RULE_SPEED_LIMIT: f64 = 0.25;
 
+/// The force scale `F_s` against which the rule compares the joint friction seen at the tool,
+/// N (N·m on rotation axes): `g_σ,i = g_0 (1 + F^fr_i / F_s)`. 5 N, the table task's default
+/// pressing force (`ucm_robots::table::TABLE_FORCE`), the force the bounds are stated for.
+pub const FRICTION_FORCE_SCALE: f64 = 5.0;
+/// Upper end of the friction-raised σ-observer bandwidth, as a fraction of the control rate:
+/// `g_σ ≤ 0.2/Δt` (200 rad/s at 1 kHz, `g_σΔt = 0.2`, far inside `π`).
+pub const SIGMA_BANDWIDTH_MAX_RATE: f64 = 0.2;
+
 /// Smallest ratio of the extreme eigenvalues of `J A_n⁻¹ Jᵀ` at `q0` the rule accepts.
 pub const MIN_CONDITION: f64 = 1e-9;
 
@@ -161,6 +169,10 @@ pub struct ChainGains {
     pub task_inertia: Vec<f64>,
     /// Acceleration capacity `a_i` per task axis, m/s² (rad/s²); `+∞` without effort limits.
     pub acceleration_capacity: Vec<f64>,
+    /// Joint Coulomb friction seen at the tool per task axis,
+    /// $F^{fr}_i = \sum_j |(\Lambda J A_n^{-1})_{ij}|\, f_j$, N (N·m on rotation axes);
+    /// 0 when the URDF declares no `<dynamics friction>`.
+    pub friction_force: Vec<f64>,
     /// Warnings (missing effort limits, capped gains).
     pub warnings: Vec<GainWarning>,
 }
@@ -258,12 +270,34 @@ pub fn for_chain(
         })
         .collect();
 
+    // Joint friction seen at the tool: the task force (torque on rotation axes) that Coulomb
+    // steps f_j produce through the dynamically consistent map Λ J A⁻¹, summed over the joints.
+    let consistent = &ainv_jt * &lambda; // A⁻¹ Jᵀ Λ (n × m) = (Λ J A⁻¹)ᵀ
+    let friction_force: Vec<f64> = (0..m)
+        .map(|i| {
+            (0..n)
+                .map(|j| {
+                    let f = dynamics.joint_dynamics()[j].friction.abs();
+                    if f.is_finite() {
+                        consistent[(j, i)].abs() * f
+                    } else {
+                        0.0
+                    }
+                })
+                .sum()
+        })
+        .collect();
+
     let mut p = UmcParams::new(n, m);
     p.dt = dt;
     let g = (0.05 / dt).min(2500.0);
     let k_rate = (0.1 / dt).min(5000.0);
     p.dob_bandwidth = vec![g; n];
-    p.sigma_bandwidth = vec![g; m];
+    let g_sigma_max = (SIGMA_BANDWIDTH_MAX_RATE / dt).min(2500.0).max(g);
+    p.sigma_bandwidth = friction_force
+        .iter()
+        .map(|f| (g * (1.0 + f / FRICTION_FORCE_SCALE)).min(g_sigma_max))
+        .collect();
     p.anti_windup.governor_bandwidth = 0.2 / dt;
     p.anti_windup.saturated_speed_limit = vec![RULE_SPEED_LIMIT; m];
     p.d_en = vec![DEFAULT_ENVIRONMENT_DAMPING; m];
@@ -287,6 +321,7 @@ pub fn for_chain(
         params: p,
         task_inertia: (0..m).map(|i| lambda[(i, i)]).collect(),
         acceleration_capacity: capacity,
+        friction_force,
         warnings,
     })
 }
