@@ -25,7 +25,10 @@ pub use dynamics::{
     ChainDynamics, DynamicsData, DynamicsOptions, ModelInertia, ModelTorque, OffChainBodies,
 };
 pub use error::{DynamicsFault, Element, IkError, ModelError};
-pub use gains::{ChainGains, ForChain, GainError, GainWarning, for_chain};
+pub use gains::{
+    ChainGains, FRICTION_FORCE_SCALE, ForChain, GainError, GainWarning, SIGMA_BANDWIDTH_MAX_RATE,
+    for_chain,
+};
 pub use ik::{ChainIkError, IkOptions};
 pub use math::{Frame, frame_from_xyz_rpy};
 pub use model::{

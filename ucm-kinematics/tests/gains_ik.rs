@@ -180,3 +180,49 @@ fn ik_reports_unreachable_targets_and_bad_input() {
         })
     ));
 }
+
+/// The σ-observer bandwidth rises with the joints' Coulomb friction seen at the tool,
+/// `g_σ,i = g_0 (1 + F_fr,i / F_s)` up to `0.2/Δt`, and is `g_0` without friction.
+#[test]
+fn sigma_bandwidth_rises_with_the_urdf_friction() {
+    use ucm_kinematics::{FRICTION_FORCE_SCALE, UrdfModel};
+    let text = std::fs::read_to_string(common::robot_path("planar2")).unwrap();
+    let q0 = [-0.6, 1.6];
+    let xy = [Axis::X, Axis::Y];
+    let run = |friction: f64| {
+        let t = text.replace(
+            "velocity=\"3.0\"/>",
+            &format!("velocity=\"3.0\"/><dynamics friction=\"{friction}\"/>"),
+        );
+        let model = UrdfModel::from_str(&t).unwrap();
+        let c = SerialChain::new(&model, "base", "tool").unwrap();
+        let d = ChainDynamics::new(&model, &c).unwrap();
+        for_chain(&d, &c, &q0, 1e-3, &xy).unwrap()
+    };
+    let g0 = run(0.0);
+    assert_eq!(g0.friction_force, vec![0.0, 0.0]);
+    assert_eq!(g0.params.sigma_bandwidth, vec![50.0, 50.0]);
+    for f in [0.05, 0.2, 50.0] {
+        let g = run(f);
+        for i in 0..2 {
+            let ff = g.friction_force[i];
+            assert!(ff > 0.0 && ff.is_finite(), "{ff}");
+            let want = (50.0 * (1.0 + ff / FRICTION_FORCE_SCALE)).min(200.0);
+            assert!(
+                (g.params.sigma_bandwidth[i] - want).abs() < 1e-9,
+                "f {f}: {:?} vs {want}",
+                g.params.sigma_bandwidth
+            );
+            assert_eq!(g.params.dob_bandwidth, vec![50.0, 50.0]);
+            assert_eq!(g.params.k, g0.params.k);
+        }
+        assert_eq!(g.params.validate(KinematicsDims::vector(2, 2)), Ok(()));
+    }
+    // A large friction hits the 0.2/Δt ceiling.
+    assert_eq!(run(50.0).params.sigma_bandwidth, vec![200.0, 200.0]);
+    // The friction force is the map's row sums: doubling the friction doubles it.
+    let (a, b) = (run(0.1), run(0.2));
+    for i in 0..2 {
+        assert!((b.friction_force[i] - 2.0 * a.friction_force[i]).abs() < 1e-12);
+    }
+}

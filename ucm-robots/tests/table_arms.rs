@@ -6,8 +6,8 @@
 //!
 //! Bounds (issue 13, item 2), each with the true nominal inertia and with `A_n = 0.8 A`: no
 //! divergence, force RMS ≤ 5 %, peak ≤ 2, free-motion RMS ≤ 1 mm, tangential RMS in contact
-//! ≤ 1 mm; missed by the force RMS on two arms of the package (Unitree Z1, xArm7: 5.3–6.3 %,
-//! see `example_robot_data_arms_on_the_table`). Item 8: the Panda's torque rate (p99 over
+//! ≤ 1 mm, on every arm (the Unitree Z1 and the xArm7, whose URDFs declare joint Coulomb
+//! friction, through the rule's friction-raised σ-observer bandwidth). Item 8: the Panda's torque rate (p99 over
 //! joints and ticks) ≤ 1000 N·m/s without a rate limit, and the bounds with libfranka's
 //! 1000 N·m/s limit.
 
@@ -213,6 +213,18 @@ fn example_robot_data_arms_on_the_table() {
             "link_base",
             "link7",
         ),
+        (
+            "ur10",
+            "ur_description/urdf/ur10_robot.urdf",
+            "base_link",
+            "tool0",
+        ),
+        (
+            "panda_erd",
+            "panda_description/urdf/panda.urdf",
+            "panda_link0",
+            "panda_hand_tcp",
+        ),
     ] {
         let path = dir.join(file);
         for inertia_scale in [1.0, 0.8] {
@@ -222,20 +234,7 @@ fn example_robot_data_arms_on_the_table() {
             };
             let o = run_table(name, path.as_path().into(), base, tip, c);
             let label = format!("{name} ×{inertia_scale}");
-            if name == "z1" || name == "xarm7" {
-                // A known miss, documented in ucm_kinematics::gains and
-                // docs/bring-your-own-robot.md ("Torque rate"): the rule's σ-observer
-                // bandwidth (0.05/Δt), which keeps the Panda's torque rate under 1000 N·m/s,
-                // leaves these light arms at 5.3–6.3 % force RMS, above the 5 % bound.
-                // Everything else is asserted, and the force error is held where it is.
-                assert!(!o.diverged, "{label} diverged");
-                assert!(o.force <= 0.07, "{label}: force RMS {}", o.force);
-                assert!(o.peak <= 2.0, "{label}: peak {}", o.peak);
-                assert!(o.free <= 1e-3, "{label}: free RMS {}", o.free);
-                assert!(o.tangential <= 1e-3, "{label}: tangential {}", o.tangential);
-            } else {
-                assert_bounds(&label, &o);
-            }
+            assert_bounds(&label, &o);
         }
     }
 }
