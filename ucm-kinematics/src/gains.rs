@@ -3,7 +3,7 @@
 //!
 //! # The rule
 //!
-//! Three inputs, nothing tuned per robot:
+//! Four inputs, nothing tuned per robot:
 //!
 //! 1. **The control rate** `1/Δt` sets every bandwidth as a fixed fraction of it, so that each
 //!    gain × period product sits well inside its discrete-time stability limit
@@ -11,7 +11,8 @@
 //!
 //!    | gain | rule | at 1 kHz | limit |
 //!    |---|---|---|---|
-//!    | DOB `g_d`, σ-observer `g_σ` (3), (21) | `min(0.05/Δt, 2500)` rad/s | 50 | `gΔt < π` |
+//!    | DOB `g_d` (3), and `g_0` | `min(0.05/Δt, 2500)` rad/s | 50 | `gΔt < π` |
+//!    | σ-observer `g_σ,i` (21) | `g_0 (1 + F^fr_i / F_s)`, at most `min(0.2/Δt, 2500)`, see 4. | 50 (no friction) … 200 | `gΔt < π` |
 //!    | `K` of (24) | `min(0.1/Δt, 5000)` 1/s, then capped by 3. | 100 | `KΔt < 2` |
 //!    | `C^x` of (27) | `min(0.02/Δt, K/2)` 1/s (`K` after the cap of 3.) | 20 | |
 //!    | anti-windup governor | `0.2/Δt` rad/s | 200 | `g_vΔt < 2` |
@@ -21,10 +22,9 @@
 //!    through `g_σ` and `K`. With the earlier `g_d = g_σ = 0.6/Δt`, `K = 0.4/Δt` (600 rad/s
 //!    and 400 1/s, the shipped scenarios' presets) the Panda's commanded torque changed at
 //!    15 kN·m/s (99th percentile, table task), fifteen times libfranka's 1000 N·m/s; with these
-//!    and the arm simulation's 500 rad/s velocity estimate it is 0.94 kN·m/s. The price: two
-//!    light arms of example-robot-data (Unitree Z1, xArm7) end at 5.3–6.3 % force RMS, above
-//!    the 5 % bound; a higher `g_σ` fixes them (Z1 2.1 % at `0.2/Δt`) but puts the Panda at
-//!    1.7 kN·m/s and makes it unstable under libfranka's rate limit. Measurements:
+//!    and the arm simulation's 500 rad/s velocity estimate it is 0.93 kN·m/s. `g_σ = 0.2/Δt`
+//!    on every arm would put the Panda at 1.7 kN·m/s and make it unstable under libfranka's
+//!    rate limit, so `g_σ` is raised only where the URDF says it is needed (4.). Measurements:
 //!    docs/bring-your-own-robot.md, "Torque rate". At the paper's 5 kHz the observers get
 //!    250 rad/s, not Table 1's 2500.
 //! 2. **The effort limits**: the torque limit of joint `j` is its URDF `<limit effort>`. A joint
@@ -47,6 +47,32 @@
 //!    (`ucm-robots/tests/gain_rule.rs`):
 //!    letting `C` follow `K/20` instead lowers the position bandwidth with the cap and misses
 //!    the 1 mm free-motion bound on the Panda (3.3 mm) and the UR5 (3.0 mm).
+//! 4. **The joint friction**: the URDF's `<dynamics friction>` (Coulomb) `f_j`, seen at the
+//!    tool through the dynamically consistent map the controller uses,
+//!
+//!    $$F^{fr}_i = \sum_j |(\Lambda J A_n^{-1})_{ij}|\, f_j$$
+//!
+//!    (N, N·m on rotation axes; [`ChainGains::friction_force`]), raises the σ-observer
+//!    bandwidth of axis `i`: $g_{\sigma,i} = g_0 (1 + F^{fr}_i / F_s)$, at most `0.2/Δt`
+//!    ([`SIGMA_BANDWIDTH_MAX_RATE`]), `F_s` = [`FRICTION_FORCE_SCALE`] (5 N). Why: a Coulomb
+//!    term flips by `2 f_j` whenever joint `j` reverses (the table's circle reverses joints in
+//!    contact); the DOB at `g_0` absorbs the step over `1/g_0` = 20 ms, and the σ-observer
+//!    (21) sees the rest as a disturbance of σ, which it removes over `1/g_σ`. The force error
+//!    left behind grows with `F^{fr}_i / g_σ`; scaling `g_σ` with `F^{fr}` holds it near what a
+//!    friction of `F_s` at `g_0` leaves. A URDF without friction keeps `g_σ = g_0` (and the
+//!    torque rate above). Measured on the table task (`ucm-robots/examples/rule_sweep.rs`): the
+//!    two example-robot-data arms that declare friction were the two that missed the 5 %
+//!    force bound with `g_σ = g_0` (Unitree Z1 5.8 % / 6.3 % at ×1 / ×0.8, `F^{fr}` 9–17 N;
+//!    xArm7 5.7 % / 5.3 %, 7–9 N); with the URDF's Coulomb friction set to 0 and `g_σ = g_0`
+//!    they are at 0.5 % and 1.0–1.5 %, and with this rule at 2.8–2.9 % and 2.7 %, with
+//!    p99 torque rates of 0.37 and 0.57 kN·m/s. Raising `g_σ` on every axis of the Panda and
+//!    the UR5 instead ([`SIGMA_BANDWIDTH_MAX_RATE`] on the translation axes) puts their p99 at
+//!    1.6 kN·m/s (`rule_sweep -- DIR --gsax 0=200,1=200,2=200`). Tried and dropped (not in the
+//!    tree): feeding the URDF friction model forward (the DOB on the model's residual, `sign`
+//!    or `tanh` Coulomb term) left both arms above their `g_0` force error in every variant,
+//!    the xArm7 losing the table with the viscous term included: the plant's friction
+//!    switches with the true velocity, the model with the lagging, noisy estimate, and a
+//!    viscous term fed forward through that lag removes damping from the loop.
 //!
 //! The contact side is fixed, not derived: `ρ D_en = 1` (α = 1 in both modes, (15)) with
 //! `D_en` = [`DEFAULT_ENVIRONMENT_DAMPING`] (100 N·s/m, the table of `ucm simulate table`),

@@ -103,12 +103,13 @@ def test_gains_are_those_of_the_table_rule():
                                 "panda_link8")
     q0 = [0.0, -0.6, 0.0, -2.4, 0.0, 1.8, 0.785]
     p = ucm.Controller(robot, task="pose", q0=q0).params()
-    # the rate rule at 1 kHz, K capped by the effort limits on some axes (warnings say which)
-    assert p["dob_bandwidth"] == [600.0] * 7 and p["sigma_bandwidth"] == [600.0] * 6
+    # the rate rule at 1 kHz (0.05/dt; the shipped Panda's URDF declares no joint friction, so
+    # the σ-observer keeps g_0), K capped by the effort limits on some axes (warnings say which)
+    assert p["dob_bandwidth"] == [50.0] * 7 and p["sigma_bandwidth"] == [50.0] * 6
     assert p["governor_bandwidth"] == 200.0
     assert p["rho"] == [0.01] * 6 and p["d_en"] == [100.0] * 6
     assert p["torque_limit"] == [87.0] * 4 + [12.0] * 3
-    assert all(0 < k <= 400.0 for k in p["k"]) and min(p["k"]) < 400.0
+    assert all(0 < k <= 100.0 for k in p["k"]) and min(p["k"]) < 100.0
     assert all(c == min(20.0, k / 2) for c, k in zip(p["c"], p["k"]))
     ctrl = ucm.Controller(robot, task="pose", q0=q0, k=50.0, c=[5.0] * 6)
     assert ctrl.params()["k"] == [50.0] * 6 and ctrl.params()["c"] == [5.0] * 6

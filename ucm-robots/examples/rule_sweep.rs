@@ -1,8 +1,20 @@
-//! Experiment tool (issue 13): the table task on several arms with the rule's gains, or with
-//! the σ-observer bandwidth overridden, printing the per-axis task inertia, gains and metrics.
+//! The URDF gain rule on the table task, arm by arm (issue 13): the shipped Panda and UR5 and
+//! the serial arms of the pip package `example-robot-data` (Kinova Jaco 2, Unitree Z1, UR3,
+//! xArm7, UR10, the package's Panda to its hand TCP, SO-100), pose task, F/T sensor, default
+//! `q0`; prints per arm the rule's task inertia `Λ`, friction at the tool `F_fr`, `K` and
+//! `g_σ` (`ucm_kinematics::gains`), then the metrics at each nominal-inertia scale.
 //!
-//! `cargo run --release -p ucm-robots --example rule_sweep -- ERD_DIR [--gs G] [--noise N]
-//! [--arms a,b] [--scales 1,0.8] [--rfob] [--limit R]`
+//! `cargo run --release -p ucm-robots --example rule_sweep -- ERD_DIR [options]`, `ERD_DIR` the
+//! package's `.../share/example-robot-data/robots`. Options (for trying other settings; none
+//! changes the rule):
+//! - `--arms a,b` only these (names as printed); `--scales 1,0.8` the `A_n` scales;
+//!   `--position` the position task; `--rfob` the RFOB instead of the sensor;
+//!   `--limit R` a torque-rate limit, N·m/s;
+//! - `--no-friction`: every `friction="…"` of the URDF set to 0 (plant and rule alike);
+//! - `--gs G` / `--gd G`: every σ-observer / DOB bandwidth set to `G` rad/s;
+//!   `--gsax i=G,..` / `--kax i=K,..`: axis `i`'s `g_σ` / `K`;
+//!   `--noise N [--gsmax G]`: `g_σ,i` raised to `N / (Λ_i ρ_i) − K_i` (at most `G`), a
+//!   noise-budget rule that was tried (the Λ of the friction arms is not smaller).
 use ucm_robots::arm::{
     ArmGains, ArmOptions, ArmRobot, ArmScenario, ArmTask, PANDA_URDF, UR5_URDF, UrdfSource,
     run_arm_scenario,

@@ -225,11 +225,19 @@ fn example_robot_data_arms_on_the_table() {
             "panda_link0",
             "panda_hand_tcp",
         ),
+        // Five joints: no pose task (the rule refuses six rows), the position task.
+        ("so100", "so_arm_description/urdf/so100.urdf", "base", "gripper"),
     ] {
         let path = dir.join(file);
+        let task = if name == "so100" {
+            ArmTask::Position
+        } else {
+            ArmTask::Pose
+        };
         for inertia_scale in [1.0, 0.8] {
             let c = Case {
                 inertia_scale,
+                task,
                 ..POSE
             };
             let o = run_table(name, path.as_path().into(), base, tip, c);
