@@ -58,9 +58,12 @@
 //!    term flips by `2 f_j` whenever joint `j` reverses (the table's circle reverses joints in
 //!    contact); the DOB at `g_0` absorbs the step over `1/g_0` = 20 ms, and the σ-observer
 //!    (21) sees the rest as a disturbance of σ, which it removes over `1/g_σ`. The force error
-//!    left behind grows with `F^{fr}_i / g_σ`; scaling `g_σ` with `F^{fr}` holds it near what a
-//!    friction of `F_s` at `g_0` leaves. A URDF without friction keeps `g_σ = g_0` (and the
-//!    torque rate above). Measured on the table task (`ucm-robots/examples/rule_sweep.rs`): the
+//!    left behind grows with `F^{fr}_i / g_σ`, and with this `g_σ`
+//!    $F^{fr}_i / g_{\sigma,i} = (F_s / g_0)\, F^{fr}_i / (F_s + F^{fr}_i) < F_s / g_0$:
+//!    whatever the friction, no more than a friction of `F_s` would leave at `g_0` (until the
+//!    `0.2/Δt` ceiling). A URDF without friction keeps `g_σ = g_0` (and the torque rate
+//!    above). `F_s` is the one constant of this term; at 10 N instead of 5 the two arms below
+//!    end at 3.0–4.4 % (`rule_sweep -- DIR --arms z1,xarm7 --fs 10`). Measured on the table task (`ucm-robots/examples/rule_sweep.rs`): the
 //!    two example-robot-data arms that declare friction were the two that missed the 5 %
 //!    force bound with `g_σ = g_0` (Unitree Z1 5.8 % / 6.3 % at ×1 / ×0.8, `F^{fr}` 9–17 N;
 //!    xArm7 5.7 % / 5.3 %, 7–9 N); with the URDF's Coulomb friction set to 0 and `g_σ = g_0`

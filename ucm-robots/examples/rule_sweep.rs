@@ -13,6 +13,7 @@
 //! - `--no-friction`: every `friction="…"` of the URDF set to 0 (plant and rule alike);
 //! - `--gs G` / `--gd G`: every σ-observer / DOB bandwidth set to `G` rad/s;
 //!   `--gsax i=G,..` / `--kax i=K,..`: axis `i`'s `g_σ` / `K`;
+//!   `--fs F`: the rule's friction term with the force scale `F` N instead of 5;
 //!   `--noise N [--gsmax G]`: `g_σ,i` raised to `N / (Λ_i ρ_i) − K_i` (at most `G`), a
 //!   noise-budget rule that was tried (the Λ of the friction arms is not smaller).
 use ucm_robots::arm::{
@@ -164,6 +165,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let (i, v) = kv.split_once('=').unwrap();
                 let i = i.parse::<usize>().unwrap();
                 p.k[i] = v.parse().unwrap();
+            }
+        }
+        if let Some(fs) = arg(&args, "--fs") {
+            // The rule's friction term with another force scale F_s (N).
+            let fs: f64 = fs.parse()?;
+            let g0 = (0.05 / s.dt).min(2500.0);
+            let gmax = (ucm_kinematics::SIGMA_BANDWIDTH_MAX_RATE / s.dt).min(2500.0);
+            for (g, f) in p.sigma_bandwidth.iter_mut().zip(&rule.friction_force) {
+                *g = (g0 * (1.0 + f / fs)).min(gmax);
             }
         }
         if let Some(nn) = noise {

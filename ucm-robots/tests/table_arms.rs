@@ -226,7 +226,12 @@ fn example_robot_data_arms_on_the_table() {
             "panda_hand_tcp",
         ),
         // Five joints: no pose task (the rule refuses six rows), the position task.
-        ("so100", "so_arm_description/urdf/so100.urdf", "base", "gripper"),
+        (
+            "so100",
+            "so_arm_description/urdf/so100.urdf",
+            "base",
+            "gripper",
+        ),
     ] {
         let path = dir.join(file);
         let task = if name == "so100" {
