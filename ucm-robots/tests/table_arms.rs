@@ -122,7 +122,7 @@ fn shipped_arms_on_the_table() {
 }
 
 /// Issue 13, item 8: without a rate limit, the 99th percentile of the Panda's torque rate over
-/// joints and ticks is within libfranka's 1000 N·m/s (0.94 kN·m/s measured; 15 kN·m/s with
+/// joints and ticks is within libfranka's 1000 N·m/s (0.93 kN·m/s measured; 15 kN·m/s with
 /// the earlier rule).
 #[test]
 fn panda_torque_rate_without_a_limit() {
