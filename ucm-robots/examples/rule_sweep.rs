@@ -120,10 +120,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ArmTask::Pose
     };
     for (name, urdf, base, tip) in arms {
-        if let Some(p) = &pick {
-            if !p.iter().any(|x| x == name) {
-                continue;
-            }
+        if let Some(p) = &pick
+            && !p.iter().any(|x| x == name)
+        {
+            continue;
         }
         let urdf = if args.iter().any(|a| a == "--no-friction") {
             let text = match urdf {
