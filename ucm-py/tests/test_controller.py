@@ -71,27 +71,47 @@ def test_point_mass_position_only_without_wall():
     assert d["e"].shape == (3,) and np.max(np.abs(d["e"])) < 2e-5
 
 
-def test_rfob_inertia_fraction_below_one_breaks_the_point_mass():
-    """Regression (issue 14): with ucm_core's default β = 0.8 the RFOB reads 0.2·A_n·q̈ as
-    contact force; at the RFOB's 2000 rad/s that one-period loop oscillates on the point mass
-    (period 2) and the free y axis saturates. The Python Controller's default is β = 1."""
+def rfob_point_mass(beta, steps=500, **gains):
+    """The point mass pressing the wall with the RFOB; returns (ticks on which the free y axis
+    was not in position mode, final q, final wall force)."""
     robot = ucm.Robot.from_urdf_string(POINT_MASS_URDF)
-    assert ucm.Controller(robot, force_source="rfob").params()["rfob_inertia_fraction"] == 1.0
     ctrl = ucm.Controller(robot, task="position", force_source="rfob", f_pos=2.0,
-                          rfob_inertia_fraction=0.8)
+                          rfob_inertia_fraction=beta, **gains)
     q, qd, dt = np.zeros(3), np.zeros(3), 1e-3
     x_ref = np.array([0.02, 0.01, -0.01])
-    saturated_y = 0
-    for _ in range(500):
+    saturated_y, f = 0, 0.0
+    for _ in range(steps):
         tau = ctrl.step(q, qd, x_ref)
         saturated_y += ctrl.mode[1] != "position"
         for _ in range(10):
             kin = robot.kinematics(q, qd)
-            f = np.array([wall_force(q[0], qd[0]), 0.0, 0.0])
-            qd = qd + dt / 10 * np.linalg.solve(kin["mass_matrix"], tau - kin["bias"] - f)
+            f = wall_force(q[0], qd[0])
+            qd = qd + dt / 10 * np.linalg.solve(kin["mass_matrix"],
+                                                tau - kin["bias"] - np.array([f, 0.0, 0.0]))
             q = q + dt / 10 * qd
+    return saturated_y, q, f
+
+
+# The gains of the earlier arm rule (g_d = g_σ = 0.6/Δt, K = 0.4/Δt at 1 kHz).
+OLD_RULE_GAINS = dict(dob_bandwidth=600.0, sigma_bandwidth=600.0, k=400.0)
+
+
+def test_rfob_inertia_fraction_below_one_breaks_the_point_mass_at_high_gains():
+    """Regression (issue 14): with ucm_core's default β = 0.8 the RFOB reads 0.2·A_n·q̈ as
+    contact force. With the earlier rule's observer and law gains (600 rad/s, 400 1/s) that
+    loop oscillates on the point mass and the free y axis saturates; β = 1 (the Python
+    Controller's default) does not. With the rule's current, lower gains (50 rad/s, 100 1/s
+    at 1 kHz, issue 13) both values of β press the wall."""
+    robot = ucm.Robot.from_urdf_string(POINT_MASS_URDF)
+    assert ucm.Controller(robot, force_source="rfob").params()["rfob_inertia_fraction"] == 1.0
+    saturated_y, q, f = rfob_point_mass(0.8, **OLD_RULE_GAINS)
     assert saturated_y > 50  # the free axis left position mode on many ticks
     assert q[0] < WALL  # and the robot never reached the wall
+    saturated_y, q, f = rfob_point_mass(1.0, **OLD_RULE_GAINS)
+    assert saturated_y == 0 and abs(f - 2.0) < 0.02, (saturated_y, f)
+    for beta in (0.8, 1.0):
+        saturated_y, q, f = rfob_point_mass(beta)
+        assert abs(f - 2.0) < 0.02 and abs(q[1] - 0.01) < 1e-4, (beta, f, q)
 
 
 def test_gains_are_those_of_the_table_rule():
@@ -103,12 +123,13 @@ def test_gains_are_those_of_the_table_rule():
                                 "panda_link8")
     q0 = [0.0, -0.6, 0.0, -2.4, 0.0, 1.8, 0.785]
     p = ucm.Controller(robot, task="pose", q0=q0).params()
-    # the rate rule at 1 kHz, K capped by the effort limits on some axes (warnings say which)
-    assert p["dob_bandwidth"] == [600.0] * 7 and p["sigma_bandwidth"] == [600.0] * 6
+    # the rate rule at 1 kHz (g = 0.05/Δt, K = 0.1/Δt, C = 0.02/Δt), K capped by the effort
+    # limits on some axes (warnings say which)
+    assert p["dob_bandwidth"] == [50.0] * 7 and p["sigma_bandwidth"] == [50.0] * 6
     assert p["governor_bandwidth"] == 200.0
     assert p["rho"] == [0.01] * 6 and p["d_en"] == [100.0] * 6
     assert p["torque_limit"] == [87.0] * 4 + [12.0] * 3
-    assert all(0 < k <= 400.0 for k in p["k"]) and min(p["k"]) < 400.0
+    assert all(0 < k <= 100.0 for k in p["k"]) and min(p["k"]) < 100.0
     assert all(c == min(20.0, k / 2) for c, k in zip(p["c"], p["k"]))
     ctrl = ucm.Controller(robot, task="pose", q0=q0, k=50.0, c=[5.0] * 6)
     assert ctrl.params()["k"] == [50.0] * 6 and ctrl.params()["c"] == [5.0] * 6
