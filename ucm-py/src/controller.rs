@@ -12,17 +12,16 @@ use crate::args::{Inf, f64_array, read_broadcast, read_into, read_scalar, write_
 use crate::robot::Robot;
 
 /// Default bandwidth of the reaction force observer, rad/s (gain × period = 2 at 1 kHz;
-/// with the DOB's 600 rad/s the free-motion approach of the point-mass test oscillates and
-/// grows, with 2000 it settles: `ucm-py/tests/test_controller.py`).
+/// measured with it: `docs/python.md`, "RFOB", and `ucm-py/tests/test_controller.py`).
 pub const DEFAULT_RFOB_BANDWIDTH: f64 = 2000.0;
 /// Default fraction `β` of `A_n q̈` the reaction force observer removes
 /// (`UmcParams::rfob_inertia_fraction`): 1, the exact RFOB, because the controller's nominal
 /// model is the URDF's own `A_n(q)`. ucm_core's default 0.8 (issue 12, a guard against an
 /// over-estimated inertia) feeds `(1 − β) A_n q̈` back as contact force; measured with the
 /// derived gains (`docs/python.md`, "RFOB"; `examples/rfob_beta.py`), that loop breaks on the
-/// Panda in MuJoCo (force error 16–18, peak 131–174 × the reference at β = 0.8 and 0.9) and
-/// on the point mass of `tests/test_controller.py` at 2000 rad/s, while β = 1 holds the
-/// Panda's force error to 1.7e-4.
+/// Panda in MuJoCo at β = 0.8 (force error 8.5, peak 171 × the reference at 2000 rad/s),
+/// and with the rule's earlier, higher gains also at β = 0.9 and on the point mass of
+/// `tests/test_controller.py`, while β = 1 holds the Panda's force error to 1.0e-3.
 pub const DEFAULT_RFOB_INERTIA_FRACTION: f64 = 1.0;
 /// Default `F⁺_ref` on linear task axes, N (`F⁻_ref` is its negative).
 pub const DEFAULT_FORCE: f64 = 10.0;
