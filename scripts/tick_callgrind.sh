@@ -5,6 +5,7 @@
 # set-up (URDF parsing, allocation) cancels. Repeatable on a loaded machine, unlike wall time.
 #
 #   scripts/tick_callgrind.sh                 # this checkout
+#   WORKLOADS="panda_model panda_model_2pass" scripts/tick_callgrind.sh   # a choice of workloads
 #   CARGO_TARGET_DIR=/x scripts/tick_callgrind.sh   # another target dir (e.g. an old commit's
 #                                                   # worktree with the same example copied in)
 #
@@ -27,6 +28,6 @@ per_tick() { local a b
     echo $(( (b - a) / (N2 - N1) )); }
 
 printf '| tick (callgrind, Ir per tick) | Ir |\n|---|---:|\n'
-for w in pantograph panda_const panda_model; do
+for w in ${WORKLOADS:-pantograph panda_const panda_model}; do
     printf '| %s | %s |\n' "$w" "$(per_tick "$w")"
 done

@@ -13,9 +13,13 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use nalgebra::DMatrix;
-use ucm_core::{ConstantInertia, TickInput, TickOutput, Umc, UmcParams, UmcState};
+use ucm_core::{
+    ConstantInertia, Kinematics, KinematicsInertia, TickInput, TickOutput, Umc, UmcParams,
+    UmcState,
+};
 use ucm_kinematics::{
-    ChainDynamics, DynamicsData, ModelInertia, Pantograph, Pose6, SerialChain, UrdfModel,
+    ChainDynamics, DynamicsData, ModelInertia, Pantograph, Pose6, Pose6Dynamics, SerialChain,
+    UrdfModel,
 };
 
 pub mod alloc;
@@ -96,9 +100,9 @@ pub const PANDA_Q: [f64; 7] = [0.1, -0.5, 0.2, -2.0, 0.1, 1.6, 0.7];
 
 /// The Panda with a 6-D pose task; inertia constant (the diagonal of A(q₀)) or from the model
 /// (CRBA every tick).
-pub struct PandaTick<I: ucm_core::NominalInertia> {
-    umc: Umc<Pose6, I>,
-    state: UmcState<Pose6, I, ()>,
+pub struct PandaTick<I: ucm_core::NominalInertia, K: Kinematics = Pose6> {
+    umc: Umc<K, I>,
+    state: UmcState<K, I, ()>,
     out: TickOutput,
     x_ref: [f64; 7],
 }
@@ -146,9 +150,30 @@ impl PandaTick<ConstantInertia> {
     }
 }
 
-impl PandaTick<ModelInertia> {
-    /// `A_n(q)` from the URDF dynamics every tick.
+impl PandaTick<KinematicsInertia, Pose6Dynamics> {
+    /// `A_n(q)` from the URDF dynamics every tick, the frames computed once for the pose,
+    /// the Jacobian and the CRBA ([`Pose6Dynamics`] with [`KinematicsInertia`]).
     pub fn model() -> Self {
+        let (model, chain) = panda_chain();
+        let x_ref = panda_reference(&chain);
+        let kin = Pose6Dynamics::new(&model, chain).expect("dynamics");
+        let umc = Umc::new(kin, KinematicsInertia, panda_params()).expect("params");
+        let out = umc.new_output();
+        let state = umc.new_state();
+        Self {
+            umc,
+            state,
+            out,
+            x_ref,
+        }
+    }
+}
+
+impl PandaTick<ModelInertia> {
+    /// `A_n(q)` from the URDF dynamics every tick, with a kinematic pass of its own
+    /// ([`ModelInertia`] beside [`Pose6`]: two passes per tick; the set-up of
+    /// [`PandaTick::model`] before it shared the pass).
+    pub fn model_two_passes() -> Self {
         let (model, chain) = panda_chain();
         let dynamics = ChainDynamics::new(&model, &chain).expect("dynamics");
         let x_ref = panda_reference(&chain);
@@ -169,7 +194,7 @@ impl PandaTick<ModelInertia> {
     }
 }
 
-impl<I: ucm_core::NominalInertia> Workload for PandaTick<I> {
+impl<I: ucm_core::NominalInertia, K: Kinematics> Workload for PandaTick<I, K> {
     fn run(&mut self, k: usize) {
         let d = 1e-4 * ((k % 1000) as f64 * 0.0063).sin();
         let mut q = PANDA_Q;

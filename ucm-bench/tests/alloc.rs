@@ -14,6 +14,7 @@ fn benchmarked_ticks_allocate_nothing() {
     assert_eq!(allocations(&mut PantographTick::new(), 10_000), 0);
     assert_eq!(allocations(&mut PandaTick::constant(), 10_000), 0);
     assert_eq!(allocations(&mut PandaTick::model(), 10_000), 0);
+    assert_eq!(allocations(&mut PandaTick::model_two_passes(), 10_000), 0);
     assert_eq!(allocations(&mut UrdfFkJacobian::new(), 10_000), 0);
     let states = States::random(&panda_chain().1, 100, 1);
     assert_eq!(allocations(&mut PandaCrba::new(states.clone()), 1_000), 0);

@@ -300,8 +300,23 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         let n = dims.dof;
         let q0 = vec![0.0; n];
         let mut a_n = DMatrix::zeros(n, n);
-        let mut scratch = inertia.new_scratch();
-        inertia.inertia(&mut scratch, &q0, &mut a_n);
+        if inertia.from_kinematics() {
+            // A_n from the kinematics' own pass (KinematicsInertia); q = 0 may be outside a
+            // closed chain's assembly space, so only a provider without inertia is an error.
+            let mut ks = kin.new_scratch();
+            let mut x = vec![0.0; dims.coords];
+            let mut jac = DMatrix::zeros(dims.task, n);
+            if kin.forward(&mut ks, &q0, &mut x, &mut jac).is_ok() {
+                if !kin.inertia_after_forward(&mut ks, &mut a_n) {
+                    return Err(ParamError::InertiaUnavailable);
+                }
+            } else {
+                a_n.fill(f64::NAN);
+            }
+        } else {
+            let mut scratch = inertia.new_scratch();
+            inertia.inertia(&mut scratch, &q0, &mut a_n);
+        }
         let mut a_chol = a_n.clone();
         let symmetric = (0..n).all(|i| {
             (0..n).all(|j| {
@@ -760,8 +775,18 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
 
         // Nominal inertia A_n(q), factored (once if it is constant).
         if !(self.inertia.is_constant() && st.inertia.is_factored()) {
-            self.inertia
-                .inertia(&mut st.inertia_scratch, input.q, st.inertia.matrix_mut());
+            if self.inertia.from_kinematics() {
+                // From the frames of the forward pass above (KinematicsInertia).
+                if !self
+                    .kin
+                    .inertia_after_forward(&mut st.kin_scratch, st.inertia.matrix_mut())
+                {
+                    return Err(TickError::Inertia);
+                }
+            } else {
+                self.inertia
+                    .inertia(&mut st.inertia_scratch, input.q, st.inertia.matrix_mut());
+            }
             if !st.inertia.factor() {
                 return Err(TickError::Inertia);
             }

@@ -90,6 +90,11 @@ pub enum ParamError {
     /// configuration it was checked at.
     #[error("nominal inertia is not symmetric positive definite")]
     InertiaNotPositiveDefinite,
+    /// The nominal inertia is to come from the kinematics provider
+    /// ([`crate::KinematicsInertia`]), which computes none
+    /// ([`crate::Kinematics::inertia_after_forward`] returned `false`).
+    #[error("the nominal inertia is to come from the kinematics, which has none")]
+    InertiaUnavailable,
     /// A parameter lies outside its documented range (finite and of the right sign, but too
     /// large or too small).
     #[error("parameter `{field}`[{index}] = {value} is outside its documented range")]

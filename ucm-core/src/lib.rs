@@ -147,8 +147,8 @@ pub use params::{
     StiffnessScheduling, TaskAlpha, UmcParams, VelocitySource,
 };
 pub use plugin::{
-    ConstantInertia, JointSpace, Kinematics, KinematicsDims, KinematicsFault, NominalInertia,
-    TorqueModel,
+    ConstantInertia, JointSpace, Kinematics, KinematicsDims, KinematicsFault, KinematicsInertia,
+    NominalInertia, TorqueModel,
 };
 pub use safety::{Fault, SafetyLimits, Supervisor, SupervisorState};
 pub use velocity::VelocityEstimator;

@@ -105,6 +105,17 @@ pub trait Kinematics {
             *e = x - r;
         }
     }
+
+    /// The nominal inertia `A_n(q)` (kg·m², kg; `n × n`, already sized) at the `q` of the
+    /// last [`forward`](Kinematics::forward) on this `scratch`, computed from that call's
+    /// kinematic pass, for a provider that models the dynamics too (so that the frames are
+    /// computed once per tick for both). Used by the controller with [`KinematicsInertia`].
+    ///
+    /// Returns `false` without writing if the provider has no inertia (the default).
+    fn inertia_after_forward(&self, scratch: &mut Self::Scratch, a_n: &mut DMatrix<f64>) -> bool {
+        let _ = (scratch, a_n);
+        false
+    }
 }
 
 impl<T: Kinematics + ?Sized> Kinematics for &T {
@@ -127,6 +138,9 @@ impl<T: Kinematics + ?Sized> Kinematics for &T {
     fn task_error(&self, x: &[f64], x_ref: &[f64], e: &mut [f64]) {
         (**self).task_error(x, x_ref, e)
     }
+    fn inertia_after_forward(&self, scratch: &mut Self::Scratch, a_n: &mut DMatrix<f64>) -> bool {
+        (**self).inertia_after_forward(scratch, a_n)
+    }
 }
 
 impl<T: Kinematics + ?Sized> Kinematics for alloc::boxed::Box<T> {
@@ -148,6 +162,9 @@ impl<T: Kinematics + ?Sized> Kinematics for alloc::boxed::Box<T> {
     }
     fn task_error(&self, x: &[f64], x_ref: &[f64], e: &mut [f64]) {
         (**self).task_error(x, x_ref, e)
+    }
+    fn inertia_after_forward(&self, scratch: &mut Self::Scratch, a_n: &mut DMatrix<f64>) -> bool {
+        (**self).inertia_after_forward(scratch, a_n)
     }
 }
 
@@ -200,6 +217,14 @@ pub trait NominalInertia {
     fn is_constant(&self) -> bool {
         false
     }
+
+    /// `true` if the controller takes `A_n(q)` from its kinematics provider
+    /// ([`Kinematics::inertia_after_forward`], one kinematic pass for both) instead of calling
+    /// [`inertia`](NominalInertia::inertia). Default: `false`; `true` only for
+    /// [`KinematicsInertia`].
+    fn from_kinematics(&self) -> bool {
+        false
+    }
 }
 
 impl<T: NominalInertia + ?Sized> NominalInertia for &T {
@@ -213,6 +238,9 @@ impl<T: NominalInertia + ?Sized> NominalInertia for &T {
     fn is_constant(&self) -> bool {
         (**self).is_constant()
     }
+    fn from_kinematics(&self) -> bool {
+        (**self).from_kinematics()
+    }
 }
 
 impl<T: NominalInertia + ?Sized> NominalInertia for alloc::boxed::Box<T> {
@@ -225,6 +253,9 @@ impl<T: NominalInertia + ?Sized> NominalInertia for alloc::boxed::Box<T> {
     }
     fn is_constant(&self) -> bool {
         (**self).is_constant()
+    }
+    fn from_kinematics(&self) -> bool {
+        (**self).from_kinematics()
     }
 }
 
@@ -261,6 +292,29 @@ impl NominalInertia for ConstantInertia {
         a_n.copy_from(&self.matrix);
     }
     fn is_constant(&self) -> bool {
+        true
+    }
+}
+
+/// The nominal inertia computed by the kinematics provider from the frames of its
+/// [`forward`](Kinematics::forward) pass ([`Kinematics::inertia_after_forward`]): for a
+/// provider that models the robot's dynamics too (`ucm_kinematics::Pose6Dynamics`), the
+/// controller then runs one kinematic pass per tick for `x`, `J` and `A_n(q)` instead of one
+/// in the kinematics and another in the inertia. [`Umc::new`](crate::Umc::new) rejects it
+/// with a kinematics provider that has no inertia
+/// ([`ParamError::InertiaUnavailable`](crate::ParamError::InertiaUnavailable)).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct KinematicsInertia;
+
+impl NominalInertia for KinematicsInertia {
+    type Scratch = ();
+    fn new_scratch(&self) {}
+    /// Has no model of its own: writes NaN (the controller never calls it, see
+    /// [`from_kinematics`](NominalInertia::from_kinematics)).
+    fn inertia(&self, _scratch: &mut (), _q: &[f64], a_n: &mut DMatrix<f64>) {
+        a_n.fill(f64::NAN);
+    }
+    fn from_kinematics(&self) -> bool {
         true
     }
 }

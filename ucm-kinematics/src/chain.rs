@@ -100,8 +100,8 @@ pub struct SerialChain {
     /// Tip link's frame to the tool frame (identity by default).
     tool: Frame,
     /// `tip_offset · tool`, split for speed.
-    end_r: Matrix3<f64>,
-    end_p: Vector3<f64>,
+    pub(crate) end_r: Matrix3<f64>,
+    pub(crate) end_p: Vector3<f64>,
     names: Vec<String>,
     limits: Vec<JointLimits>,
     /// Model indices of the actuated joints.

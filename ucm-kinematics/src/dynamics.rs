@@ -10,7 +10,7 @@
 //! $$A(q)\ddot q + b(q,\dot q) + g(q) + J^T F_e = \tau.$$
 
 use nalgebra::{DMatrix, Matrix3, Vector3};
-use ucm_core::{NominalInertia, TorqueModel};
+use ucm_core::{Kinematics, KinematicsDims, KinematicsFault, NominalInertia, TorqueModel};
 
 use crate::chain::{Element, Motion, SerialChain, advance, joint_motion};
 use crate::error::{DynamicsFault, ModelError};
@@ -757,6 +757,151 @@ impl NominalInertia for ModelInertia {
 
     fn inertia(&self, data: &mut DynamicsData, q: &[f64], a_n: &mut DMatrix<f64>) {
         self.0.mass_matrix(data, q, a_n);
+    }
+}
+
+/// The 6-D pose task of [`Pose6`](crate::Pose6) and the nominal inertia of [`ModelInertia`]
+/// from one kinematic pass per tick: [`forward`](Kinematics::forward) runs the dynamics'
+/// pass over the chain's frames (the one [`ChainDynamics::mass_matrix`] runs) and assembles
+/// the pose and the Jacobian from its frames, and
+/// [`inertia_after_forward`](Kinematics::inertia_after_forward) runs the CRBA on the same
+/// frames. Use it with [`ucm_core::KinematicsInertia`] as the controller's inertia:
+///
+/// ```
+/// # use ucm_kinematics::{Pose6Dynamics, SerialChain, UrdfModel};
+/// # let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../ucm-robots/models/panda.urdf");
+/// let model = UrdfModel::from_file(path)?;
+/// let chain = SerialChain::new(&model, "panda_link0", "panda_link8")?;
+/// let kin = Pose6Dynamics::new(&model, chain)?;
+/// let params = ucm_core::UmcParams::new(7, 6);
+/// let umc = ucm_core::Umc::new(kin, ucm_core::KinematicsInertia, params).unwrap();
+/// # let _ = umc;
+/// # Ok::<(), ucm_kinematics::ModelError>(())
+/// ```
+///
+/// `x`, `J` and `A_n(q)` are bitwise equal to those of [`Pose6`](crate::Pose6) and
+/// [`ModelInertia`] on the same chain (the same operations in the same order).
+#[derive(Clone, Debug)]
+pub struct Pose6Dynamics {
+    chain: SerialChain,
+    dynamics: ChainDynamics,
+}
+
+impl Pose6Dynamics {
+    /// The task on `chain`, with the dynamics of [`ChainDynamics::new`].
+    ///
+    /// Errors: those of [`ChainDynamics::new`].
+    pub fn new(model: &UrdfModel, chain: SerialChain) -> Result<Self, ModelError> {
+        Self::with_options(model, chain, DynamicsOptions::default())
+    }
+
+    /// The task on `chain`, with the dynamics of [`ChainDynamics::with_options`].
+    ///
+    /// Errors: those of [`ChainDynamics::with_options`].
+    pub fn with_options(
+        model: &UrdfModel,
+        chain: SerialChain,
+        options: DynamicsOptions,
+    ) -> Result<Self, ModelError> {
+        let dynamics = ChainDynamics::with_options(model, &chain, options)?;
+        Ok(Self { chain, dynamics })
+    }
+
+    /// The chain (its tool frame is the task's point).
+    pub fn chain(&self) -> &SerialChain {
+        &self.chain
+    }
+
+    /// The dynamics.
+    pub fn dynamics(&self) -> &ChainDynamics {
+        &self.dynamics
+    }
+}
+
+impl Kinematics for Pose6Dynamics {
+    /// The dynamics' buffers: the frames of the last `forward`, then the CRBA's.
+    type Scratch = DynamicsData;
+
+    fn dims(&self) -> KinematicsDims {
+        KinematicsDims {
+            dof: self.chain.dof(),
+            task: 6,
+            coords: 7,
+        }
+    }
+
+    fn new_scratch(&self) -> DynamicsData {
+        self.dynamics.new_data()
+    }
+
+    /// # Panics
+    /// If `q.len() != n`, `jacobian` is not `6 × n`, or `data` was made for another model.
+    fn forward(
+        &self,
+        data: &mut DynamicsData,
+        q: &[f64],
+        x: &mut [f64],
+        jacobian: &mut DMatrix<f64>,
+    ) -> Result<(), KinematicsFault> {
+        let d = &self.dynamics;
+        d.check(q, "q");
+        d.check_data(data);
+        assert_eq!(jacobian.shape(), (6, d.n), "jacobian must be 6 x dof");
+        d.kinematic_pass(&mut data.bodies, q);
+        // SerialChain::pass on the stored frames, operation for operation.
+        let j = jacobian.as_mut_slice();
+        j.fill(0.0);
+        for (e, s) in d.elements.iter().zip(&data.bodies) {
+            let col = &mut j[6 * e.src..6 * e.src + 6];
+            match e.motion {
+                Motion::Revolute => {
+                    let lin = s.z.cross(&s.o) * (-e.multiplier);
+                    for k in 0..3 {
+                        col[k] += lin[k];
+                        col[3 + k] += e.multiplier * s.z[k];
+                    }
+                }
+                Motion::Prismatic => {
+                    for k in 0..3 {
+                        col[k] += e.multiplier * s.z[k];
+                    }
+                }
+            }
+        }
+        let (r, p) = data
+            .bodies
+            .last()
+            .map_or((Matrix3::identity(), Vector3::zeros()), |s| (s.r, s.o));
+        let p_end = p + r * self.chain.end_p;
+        let r_end = r * self.chain.end_r;
+        for col in j.chunks_exact_mut(6) {
+            let w = Vector3::new(col[3], col[4], col[5]);
+            let add = w.cross(&p_end);
+            col[0] += add.x;
+            col[1] += add.y;
+            col[2] += add.z;
+        }
+        let f = Frame::from_parts(
+            nalgebra::Translation3::from(p_end),
+            nalgebra::Rotation3::from_matrix_unchecked(r_end),
+        );
+        crate::task::write_pose(&f, x);
+        Ok(())
+    }
+
+    fn task_error(&self, x: &[f64], x_ref: &[f64], e: &mut [f64]) {
+        crate::task::pose_error(x, x_ref, e);
+    }
+
+    /// The CRBA on the frames of the last [`forward`](Kinematics::forward) on `data`;
+    /// `false` if `a_n` is not `n × n`.
+    fn inertia_after_forward(&self, data: &mut DynamicsData, a_n: &mut DMatrix<f64>) -> bool {
+        let d = &self.dynamics;
+        if a_n.shape() != (d.n, d.n) || data.bodies.len() != d.elements.len() {
+            return false;
+        }
+        d.crba_passes(&mut data.bodies, a_n.as_mut_slice());
+        true
     }
 }
 

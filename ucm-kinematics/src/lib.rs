@@ -23,6 +23,7 @@ pub use chain::SerialChain;
 pub use chain::{MAX_CHAIN_DOF, MAX_JOINT_ANGLE, MAX_JOINT_SPEED};
 pub use dynamics::{
     ChainDynamics, DynamicsData, DynamicsOptions, ModelInertia, ModelTorque, OffChainBodies,
+    Pose6Dynamics,
 };
 pub use error::{DynamicsFault, Element, IkError, ModelError};
 pub use gains::{ChainGains, ForChain, GainError, GainWarning, for_chain};

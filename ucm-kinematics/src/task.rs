@@ -119,7 +119,7 @@ impl Pose6 {
 }
 
 /// Writes `[p, q_xyzw]` of a pose.
-fn write_pose(frame: &crate::Frame, x: &mut [f64]) {
+pub(crate) fn write_pose(frame: &crate::Frame, x: &mut [f64]) {
     x[..3].copy_from_slice(frame.translation.vector.as_slice());
     let mut quat = SerialChain::quaternion(frame).into_inner();
     if quat.w < 0.0 {
@@ -178,12 +178,17 @@ impl Kinematics for Pose6 {
     }
 
     fn task_error(&self, x: &[f64], x_ref: &[f64], e: &mut [f64]) {
-        for k in 0..3 {
-            e[k] = x[k] - x_ref[k];
-        }
-        let w = rotation_error(&x[3..7], &x_ref[3..7]);
-        e[3..6].copy_from_slice(w.as_slice());
+        pose_error(x, x_ref, e);
     }
+}
+
+/// The error of [`Pose6`]: `[p − p_ref; log(R R_refᵀ)]`.
+pub(crate) fn pose_error(x: &[f64], x_ref: &[f64], e: &mut [f64]) {
+    for k in 0..3 {
+        e[k] = x[k] - x_ref[k];
+    }
+    let w = rotation_error(&x[3..7], &x_ref[3..7]);
+    e[3..6].copy_from_slice(w.as_slice());
 }
 
 /// A subset of the six rows `[x, y, z, rx, ry, rz]`, in the order given.

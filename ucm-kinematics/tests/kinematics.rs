@@ -339,6 +339,47 @@ fn nominal_inertia_is_the_mass_matrix() {
     assert_eq!(a, b);
 }
 
+/// One pass for both: `Pose6Dynamics` gives bitwise the `x`, `J`, `e` of `Pose6` and the
+/// `A(q)` of `ChainDynamics::mass_matrix`, on the Panda (with a tool offset: the TCP) and on
+/// the chain with a mimic, a prismatic and a continuous joint (not "direct").
+#[test]
+fn pose6_dynamics_is_bitwise_pose6_and_the_mass_matrix() {
+    use ucm_kinematics::Pose6Dynamics;
+    let panda = robot("panda");
+    let panda_chain = SerialChain::new(&panda, "panda_link0", "panda_hand_tcp").unwrap();
+    for (model, chain) in [(panda, panda_chain), mixed()] {
+        let n = chain.dof();
+        let dynamics = ChainDynamics::new(&model, &chain).unwrap();
+        let mut data = dynamics.new_data();
+        let pose = Pose6::new(chain.clone());
+        let both = Pose6Dynamics::new(&model, chain.clone()).unwrap();
+        assert_eq!(both.dims(), pose.dims());
+        let (mut s_pose, mut s_both) = (pose.new_scratch(), both.new_scratch());
+        let (mut x1, mut x2) = (vec![0.0; 7], vec![0.0; 7]);
+        let (mut j1, mut j2) = (DMatrix::zeros(6, n), DMatrix::zeros(6, n));
+        let (mut a1, mut a2) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+        let (mut e1, mut e2) = (vec![0.0; 6], vec![0.0; 6]);
+        let mut rng = Rng::new(5);
+        let x_ref = [0.3, 0.1, 0.5, 0.0, 0.0, 0.0, 1.0];
+        for _ in 0..50 {
+            let q = random_q(&chain, &mut rng);
+            pose.forward(&mut s_pose, &q, &mut x1, &mut j1).unwrap();
+            both.forward(&mut s_both, &q, &mut x2, &mut j2).unwrap();
+            dynamics.mass_matrix(&mut data, &q, &mut a1);
+            assert!(both.inertia_after_forward(&mut s_both, &mut a2));
+            pose.task_error(&x1, &x_ref, &mut e1);
+            both.task_error(&x2, &x_ref, &mut e2);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&x1), bits(&x2));
+            assert_eq!(bits(j1.as_slice()), bits(j2.as_slice()));
+            assert_eq!(bits(a1.as_slice()), bits(a2.as_slice()));
+            assert_eq!(bits(&e1), bits(&e2));
+        }
+        // A wrongly sized matrix is refused, not indexed out of bounds.
+        assert!(!both.inertia_after_forward(&mut s_both, &mut DMatrix::zeros(n + 1, n + 1)));
+    }
+}
+
 /// `log(R R_refᵀ)` is consistent with the angular rows: `e(q + δ) − e(q) ≈ J δ`.
 #[test]
 fn pose_task_error_is_consistent_with_the_jacobian() {
@@ -630,4 +671,56 @@ fn dynamics_data_of_another_model_is_refused() {
     let mut wrong = d_short.new_data();
     let mut a = DMatrix::zeros(7, 7);
     d_long.mass_matrix(&mut wrong, &[0.0; 7], &mut a);
+}
+
+/// The controller with `Pose6Dynamics` + `KinematicsInertia` (one pass) ticks bitwise like
+/// `Pose6` + `ModelInertia` (two passes); a kinematics without inertia is refused.
+#[test]
+fn controller_with_one_pass_ticks_like_two_passes() {
+    use ucm_core::{KinematicsInertia, ParamError, TickInput, Umc, UmcParams};
+    use ucm_kinematics::{ModelInertia, Pose6Dynamics};
+    let model = robot("panda");
+    let chain = SerialChain::new(&model, "panda_link0", "panda_link8").unwrap();
+    let mut p = UmcParams::new(7, 6);
+    p.torque_limit = vec![87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0];
+    let two = Umc::new(
+        Pose6::new(chain.clone()),
+        ModelInertia::new(ChainDynamics::new(&model, &chain).unwrap()),
+        p.clone(),
+    )
+    .unwrap();
+    let one = Umc::new(
+        Pose6Dynamics::new(&model, chain.clone()).unwrap(),
+        KinematicsInertia,
+        p.clone(),
+    )
+    .unwrap();
+    let (mut s2, mut s1) = (two.new_state(), one.new_state());
+    let (mut o2, mut o1) = (two.new_output(), one.new_output());
+    let q0 = [0.1, -0.5, 0.2, -2.0, 0.1, 1.6, 0.7];
+    let x_ref = [0.4, 0.0, 0.5, 1.0, 0.0, 0.0, 0.0];
+    for k in 0..200 {
+        let d = 1e-3 * (k as f64 * 0.05).sin();
+        let q: Vec<f64> = q0.iter().enumerate().map(|(i, q)| q + d * i as f64).collect();
+        let input = TickInput {
+            q: &q,
+            qd: &[0.01; 7],
+            x_ref: &x_ref,
+            xd_ref: &[0.0; 6],
+            xdd_ref: &[0.0; 6],
+            f_pos: &[10.0; 6],
+            f_neg: &[-10.0; 6],
+            force: Some(&[0.0, 0.0, 1.0, 0.0, 0.0, 0.0]),
+            dt: 1e-3,
+        };
+        let r2 = two.step(&mut s2, &input, &mut o2);
+        let r1 = one.step(&mut s1, &input, &mut o1);
+        assert_eq!(r1, r2);
+        assert_eq!(format!("{o1:?}"), format!("{o2:?}"), "tick {k}");
+    }
+    assert!(o1.torque.iter().any(|t| *t != 0.0));
+    assert!(matches!(
+        Umc::new(Pose6::new(chain), KinematicsInertia, p),
+        Err(ParamError::InertiaUnavailable)
+    ));
 }
