@@ -154,7 +154,8 @@ pub struct UmcState<K: Kinematics, I: NominalInertia, M: TorqueModel> {
     alpha_sigma: Vec<f64>,
     jac: DMatrix<f64>,
     inertia: InertiaFactor,
-    /// `A_n⁻¹ Jᵀ` (n × m).
+    /// `W` of [`stages::consistent_inverse_factored`] (n × m): `A_n⁻¹ Jᵀ` for a diagonal
+    /// `A_n`, `L⁻¹ Jᵀ` with the Cholesky factor `L` otherwise.
     y: DMatrix<f64>,
     /// `J A_n⁻¹ Jᵀ + λ² I`, factored.
     mm: DMatrix<f64>,
@@ -870,8 +871,14 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             TaskAlpha::Consistent => {
                 self.sigma_per_task_axis(st, input, advance, dt, out);
                 // q̈_des = J# ẍ_des + N q̈_0, J# = A⁻¹Jᵀ(J A⁻¹ Jᵀ + λ²I)⁻¹.
-                stages::consistent_inverse(&st.jac, &st.inertia, lambda2, &mut st.y, &mut st.mm)
-                    .map_err(TickError::Kinematics)?;
+                stages::consistent_inverse_factored(
+                    &st.jac,
+                    &st.inertia,
+                    lambda2,
+                    &mut st.y,
+                    &mut st.mm,
+                )
+                .map_err(TickError::Kinematics)?;
                 let posture = if n > m {
                     let ns = &p.null_space;
                     for i in 0..n {
@@ -882,8 +889,9 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 } else {
                     None
                 };
-                stages::resolve(
+                stages::resolve_factored(
                     &st.jac,
+                    &st.inertia,
                     &st.y,
                     &st.mm,
                     &out.xdd_des,

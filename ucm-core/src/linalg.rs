@@ -123,6 +123,76 @@ fn cholesky_solve_impl(s: &[f64], b: &mut [f64], n: usize) {
     }
 }
 
+/// Solves `L z = b` in place (`b` becomes `z`): the forward half of
+/// [`cholesky_solve_in_place`], the same operations in the same order.
+#[inline]
+pub fn cholesky_forward_in_place(l: &DMatrix<f64>, b: &mut [f64]) {
+    let n = l.nrows();
+    let s = l.as_slice();
+    fixed_size!(n, |n| cholesky_forward_impl(s, b, n));
+}
+
+#[inline(always)]
+fn cholesky_forward_impl(s: &[f64], b: &mut [f64], n: usize) {
+    let s = &s[..n * n];
+    let b = &mut b[..n];
+    for i in 0..n {
+        let mut acc = b[i];
+        for j in 0..i {
+            acc -= s[j * n + i] * b[j];
+        }
+        b[i] = acc / s[i * n + i];
+    }
+}
+
+/// Solves `Lᵀ y = z` in place (`z` becomes `y`): the backward half of
+/// [`cholesky_solve_in_place`], the same operations in the same order.
+#[inline]
+pub fn cholesky_backward_in_place(l: &DMatrix<f64>, b: &mut [f64]) {
+    let n = l.nrows();
+    let s = l.as_slice();
+    fixed_size!(n, |n| cholesky_backward_impl(s, b, n));
+}
+
+#[inline(always)]
+fn cholesky_backward_impl(s: &[f64], b: &mut [f64], n: usize) {
+    let s = &s[..n * n];
+    let b = &mut b[..n];
+    for i in (0..n).rev() {
+        let mut acc = b[i];
+        for k in i + 1..n {
+            acc -= s[i * n + k] * b[k];
+        }
+        b[i] = acc / s[i * n + i];
+    }
+}
+
+/// The lower triangle (diagonal included) of `out = Wᵀ W + λ² I` for `W` (`n × m`): entry
+/// `(i, c)` is the dot product of columns `i` and `c` of `W` (contiguous in column-major
+/// storage), summed in the order of the rows. The strict upper triangle is not written.
+#[inline]
+pub fn gram_tr_lower(w: &DMatrix<f64>, lambda2: f64, out: &mut DMatrix<f64>) {
+    let (n, m) = w.shape();
+    let sw = w.as_slice();
+    let so = out.as_mut_slice();
+    fixed_size2!(m, n, |m, n| gram_tr_lower_impl(sw, m, n, lambda2, so));
+}
+
+#[inline(always)]
+fn gram_tr_lower_impl(sw: &[f64], m: usize, n: usize, lambda2: f64, so: &mut [f64]) {
+    let (sw, so) = (&sw[..m * n], &mut so[..m * m]);
+    for c in 0..m {
+        for i in c..m {
+            let mut acc = 0.0;
+            for k in 0..n {
+                acc += sw[i * n + k] * sw[c * n + k];
+            }
+            so[c * m + i] = acc;
+        }
+        so[c * m + c] += lambda2;
+    }
+}
+
 /// `true` if every off-diagonal entry of the square matrix `a` is zero.
 #[inline]
 pub fn is_diagonal(a: &DMatrix<f64>) -> bool {
@@ -284,6 +354,37 @@ mod tests {
             .unwrap();
         for (x, r) in y.iter().zip(reference.iter()) {
             assert!((x - r).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn forward_then_backward_is_the_solve_and_gram_tr_is_wtw() {
+        for n in 1..=9 {
+            let mut a = sample(n, n, 0.3);
+            a = &a * a.transpose() + DMatrix::identity(n, n);
+            let mut l = a.clone();
+            assert!(cholesky_in_place(&mut l));
+            let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin()).collect();
+            let (mut y1, mut y2) = (b.clone(), b.clone());
+            cholesky_solve_in_place(&l, &mut y1);
+            cholesky_forward_in_place(&l, &mut y2);
+            cholesky_backward_in_place(&l, &mut y2);
+            assert_eq!(y1, y2, "n = {n}");
+            for m in 1..=n {
+                let w = sample(n, m, 1.1);
+                let mut out = DMatrix::from_element(m, m, 7.0);
+                gram_tr_lower(&w, 0.25, &mut out);
+                let reference = w.transpose() * &w + DMatrix::identity(m, m) * 0.25;
+                for c in 0..m {
+                    for i in 0..m {
+                        if i >= c {
+                            assert!((out[(i, c)] - reference[(i, c)]).abs() < 1e-12);
+                        } else {
+                            assert_eq!(out[(i, c)], 7.0, "strict upper triangle untouched");
+                        }
+                    }
+                }
+            }
         }
     }
 

@@ -10,7 +10,7 @@
 //! | [`task_velocity`], [`transpose_map`] | (26), (29) |
 //! | [`attraction_force`] | (27)-(28), α (15) |
 //! | [`known_part`], [`sigma_observer`], [`control_law`], [`saturated_speed_limit`] | (16), (21), (22)-(25) |
-//! | [`InertiaFactor`], [`consistent_inverse`], [`solve_task`], [`resolve`], [`null_space_torque`] | $\ddot q^{des} = J^\#\ddot x^{des} + N\ddot q_0$ |
+//! | [`InertiaFactor`], [`consistent_inverse`], [`consistent_inverse_factored`], [`solve_task`], [`resolve`], [`resolve_factored`], [`null_space_torque`] | $\ddot q^{des} = J^\#\ddot x^{des} + N\ddot q_0$ |
 //! | [`input_force`] | (4) with limits |
 //!
 //! Every function reads and writes only the slices it is given; lengths are the caller's
@@ -21,7 +21,8 @@ use nalgebra::DMatrix;
 
 use crate::controller::{AxisMode, TickOutput};
 use crate::linalg::{
-    cholesky_in_place, cholesky_solve_in_place, fixed_size2, gram_lower, is_diagonal, mat_tr_vec,
+    cholesky_backward_in_place, cholesky_forward_in_place, cholesky_in_place,
+    cholesky_solve_in_place, fixed_size2, gram_lower, gram_tr_lower, is_diagonal, mat_tr_vec,
     mat_vec,
 };
 use crate::params::{ConvergenceLaw, UmcParams};
@@ -462,6 +463,96 @@ fn y_cholesky(js: &[f64], chol: &DMatrix<f64>, m: usize, n: usize, ys: &mut [f64
     }
 }
 
+/// [`consistent_inverse`] in the form [`crate::Umc::step`] uses, with half the triangular
+/// solves for a full $A_n$: with its Cholesky factor $A_n = LL^T$, writes $W = L^{-1}J^T$
+/// (`w`, `n × m`, one forward substitution per task row) and the factor of
+/// $M = W^TW + \lambda^2 I = JA_n^{-1}J^T + \lambda^2 I$ (the lower triangle
+/// of `mm`); the back substitution $L^{-T}$ is left to [`resolve_factored`], which needs it
+/// once instead of once per task row. For a diagonal $A_n$ it is [`consistent_inverse`]
+/// ($W = Y = A_n^{-1}J^T$, bitwise the same).
+///
+/// # Errors
+/// [`KinematicsFault::Singular`] if $M$ is not positive definite.
+#[inline]
+pub fn consistent_inverse_factored(
+    jac: &DMatrix<f64>,
+    inertia: &InertiaFactor,
+    lambda2: f64,
+    w: &mut DMatrix<f64>,
+    mm: &mut DMatrix<f64>,
+) -> Result<(), KinematicsFault> {
+    if inertia.diagonal {
+        return consistent_inverse(jac, inertia, lambda2, w, mm);
+    }
+    let (m, n) = jac.shape();
+    let ws = w.as_mut_slice();
+    let js = jac.as_slice();
+    fixed_size2!(m, n, |m, n| w_cholesky(js, &inertia.chol, m, n, ws));
+    gram_tr_lower(w, lambda2, mm);
+    if !cholesky_in_place(mm) {
+        return Err(KinematicsFault::Singular);
+    }
+    Ok(())
+}
+
+/// $W = L^{-1}J^T$: column r of W is $L^{-1}$ (row r of J)ᵀ, written and solved in place.
+#[inline(always)]
+fn w_cholesky(js: &[f64], chol: &DMatrix<f64>, m: usize, n: usize, ws: &mut [f64]) {
+    let (js, ws) = (&js[..m * n], &mut ws[..m * n]);
+    for r in 0..m {
+        for c in 0..n {
+            ws[r * n + c] = js[r + c * m];
+        }
+    }
+    for col in ws.chunks_exact_mut(n) {
+        cholesky_forward_in_place(chol, col);
+    }
+}
+
+/// [`resolve`] with `w` and `mm` from [`consistent_inverse_factored`]:
+/// $\ddot q^{des} = \ddot q_0 + L^{-T}W M^{-1}(\ddot x^{des} - J\ddot q_0)$ (one back
+/// substitution), or exactly [`resolve`] for a diagonal $A_n$. Scratch and aliasing as in
+/// [`resolve`].
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn resolve_factored(
+    jac: &DMatrix<f64>,
+    inertia: &InertiaFactor,
+    w: &DMatrix<f64>,
+    mm: &DMatrix<f64>,
+    xdd_des: &[f64],
+    qdd_0: Option<&[f64]>,
+    tmp_m: &mut [f64],
+    tmp_n: &mut [f64],
+    qdd_des: &mut [f64],
+) {
+    if inertia.diagonal {
+        resolve(jac, w, mm, xdd_des, qdd_0, tmp_m, tmp_n, qdd_des);
+        return;
+    }
+    let m = jac.nrows();
+    match qdd_0 {
+        None => {
+            tmp_m[..m].copy_from_slice(&xdd_des[..m]);
+            cholesky_solve_in_place(mm, tmp_m);
+            mat_vec(w, tmp_m, qdd_des);
+            cholesky_backward_in_place(&inertia.chol, qdd_des);
+        }
+        Some(q0) => {
+            mat_vec(jac, q0, tmp_m);
+            for (t, x) in tmp_m[..m].iter_mut().zip(xdd_des) {
+                *t = x - *t;
+            }
+            cholesky_solve_in_place(mm, tmp_m);
+            mat_vec(w, tmp_m, tmp_n);
+            cholesky_backward_in_place(&inertia.chol, tmp_n);
+            for ((o, a), b) in qdd_des.iter_mut().zip(q0).zip(tmp_n.iter()) {
+                *o = a + b;
+            }
+        }
+    }
+}
+
 /// Solves $M y = b$ in place with the factor of $M = JA_n^{-1}J^T + \lambda^2 I$ from
 /// [`consistent_inverse`] (or of $JJ^T + \lambda^2 I$ from [`task_force`]); for example the
 /// task inertia $\Lambda = M^{-1}$ column by column.
@@ -899,6 +990,60 @@ mod tests {
         full.matrix_mut()
             .copy_from(&DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]));
         assert!(!full.factor());
+    }
+
+    #[test]
+    fn factored_resolution_is_the_resolution() {
+        // A full 7 × 7 A_n and a 6 × 7 J: W = L⁻¹Jᵀ with one back substitution gives the
+        // q̈ of Y = A⁻¹Jᵀ to rounding; a diagonal A_n gives it bitwise.
+        let (n, m) = (7, 6);
+        let b = DMatrix::from_fn(n, n, |i, j| ((i * 7 + j * 3) as f64 * 0.37).sin());
+        let a = &b * b.transpose() + DMatrix::identity(n, n) * 0.5;
+        let jac = DMatrix::from_fn(m, n, |i, j| ((i * 5 + j * 11) as f64 * 0.21).cos());
+        let xdd = [0.3, -1.0, 0.2, 0.5, 0.0, -0.7];
+        let q0 = [0.1, 0.2, -0.3, 0.4, 0.0, 0.5, -0.6];
+        for full in [true, false] {
+            let mut inertia = InertiaFactor::new(n);
+            if full {
+                inertia.matrix_mut().copy_from(&a);
+            } else {
+                inertia
+                    .matrix_mut()
+                    .copy_from(&DMatrix::from_diagonal(&a.diagonal()));
+            }
+            assert!(inertia.factor());
+            let (mut y, mut w) = (DMatrix::zeros(n, m), DMatrix::zeros(n, m));
+            let (mut m1, mut m2) = (DMatrix::zeros(m, m), DMatrix::zeros(m, m));
+            consistent_inverse(&jac, &inertia, 1e-4, &mut y, &mut m1).unwrap();
+            consistent_inverse_factored(&jac, &inertia, 1e-4, &mut w, &mut m2).unwrap();
+            let (mut tm, mut tn) = ([0.0; 6], [0.0; 7]);
+            for posture in [None, Some(&q0[..])] {
+                let (mut r1, mut r2) = ([0.0; 7], [0.0; 7]);
+                resolve(&jac, &y, &m1, &xdd, posture, &mut tm, &mut tn, &mut r1);
+                resolve_factored(
+                    &jac, &inertia, &w, &m2, &xdd, posture, &mut tm, &mut tn, &mut r2,
+                );
+                for (u, v) in r1.iter().zip(&r2) {
+                    if full {
+                        assert!((u - v).abs() <= 1e-10 * (1.0 + u.abs()), "{u} {v}");
+                    } else {
+                        assert_eq!(u.to_bits(), v.to_bits());
+                    }
+                }
+            }
+        }
+        // A singular M is reported.
+        let mut inertia = InertiaFactor::new(2);
+        inertia
+            .matrix_mut()
+            .copy_from(&DMatrix::from_row_slice(2, 2, &[2.0, 1.0, 1.0, 2.0]));
+        assert!(inertia.factor());
+        let zero = DMatrix::zeros(2, 2);
+        let (mut w, mut mm) = (DMatrix::zeros(2, 2), DMatrix::zeros(2, 2));
+        assert_eq!(
+            consistent_inverse_factored(&zero, &inertia, 0.0, &mut w, &mut mm),
+            Err(KinematicsFault::Singular)
+        );
     }
 
     #[test]
