@@ -6,7 +6,7 @@ use alloc::vec::Vec;
 use nalgebra::DMatrix;
 
 use crate::error::{InputField, ParamError, TickError};
-use crate::linalg::{cholesky_in_place, cholesky_solve_in_place, mat_vec};
+use crate::linalg::{cholesky_in_place, cholesky_solve_in_place, copy, first_non_finite, mat_vec};
 use crate::params::{Discretization, ForceSource, TaskAlpha, UmcParams, VelocitySource};
 use crate::plugin::{Kinematics, KinematicsDims, NominalInertia, TorqueModel};
 use crate::stages::{self, InertiaFactor};
@@ -511,11 +511,11 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             self.safe_torque(state, input.q, input.qd, out);
             return Err(e);
         }
-        state.t_dis_hold.copy_from_slice(&state.t_dis_hat);
-        state.t_ext_hold.copy_from_slice(&state.t_ext_hat);
-        state.sigma_hold.copy_from_slice(&state.sigma_dis_hat);
-        state.torque_hold.copy_from_slice(&state.torque_prev);
-        state.c_hat_hold.copy_from_slice(&state.c_hat);
+        copy(&mut state.t_dis_hold, &state.t_dis_hat);
+        copy(&mut state.t_ext_hold, &state.t_ext_hat);
+        copy(&mut state.sigma_hold, &state.sigma_dis_hat);
+        copy(&mut state.torque_hold, &state.torque_prev);
+        copy(&mut state.c_hat_hold, &state.c_hat);
         match self.tick(state, input, out) {
             Ok(()) => {
                 if out.torque.iter().all(|t| t.is_finite()) {
@@ -611,7 +611,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                     got: v.len(),
                 });
             }
-            if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+            if let Some(index) = first_non_finite(v) {
                 return Err(TickError::NotFinite { field, index });
             }
         }
@@ -637,7 +637,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                         got: f.len(),
                     });
                 }
-                if let Some(index) = f.iter().position(|x| !x.is_finite()) {
+                if let Some(index) = first_non_finite(f) {
                     return Err(TickError::NotFinite {
                         field: InputField::Force,
                         index,
@@ -842,7 +842,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         // Contact force in task space: measured, or F̂ = (J Jᵀ + λ²I)⁻¹ J T̂_e, with T̂_e
         // corrected by the learned Coulomb friction (FrictionAdaptation).
         match input.force {
-            Some(f) => out.force.copy_from_slice(f),
+            Some(f) => copy(&mut out.force, f),
             None => {
                 self.rfob_friction(st, input, &out.force, advance, dt);
                 stages::task_force(&st.jac, &st.t_ext_corr, lambda2, &mut st.jj, &mut out.force)
@@ -959,7 +959,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
     ) {
         let fa = &self.params.rfob_friction;
         if !fa.enabled {
-            st.t_ext_corr.copy_from_slice(&st.t_ext_hat);
+            copy(&mut st.t_ext_corr, &st.t_ext_hat);
             return;
         }
         // Free motion: every axis in position mode for `hold`, and last tick's estimate below
@@ -1144,8 +1144,8 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             &out.xd,
             &mut out.xdd_des,
         );
-        st.known_prev.copy_from_slice(&st.known);
-        st.sigma_prev.copy_from_slice(&out.sigma_x);
+        copy(&mut st.known_prev, &st.known);
+        copy(&mut st.sigma_prev, &out.sigma_x);
     }
 
     /// End of a good tick: the acceleration the σ-observer is fed next tick (anti-windup: the
@@ -1162,19 +1162,19 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             }
             st.inertia.solve(&mut st.tmp_n);
         } else {
-            st.tmp_n.copy_from_slice(&out.qdd_des);
+            copy(&mut st.tmp_n, &out.qdd_des);
         }
         if lit {
-            st.u_prev.copy_from_slice(&st.tmp_n);
+            copy(&mut st.u_prev, &st.tmp_n);
         } else if applied {
             mat_vec(&st.jac, &st.tmp_n, &mut st.u_prev);
         } else {
-            st.u_prev.copy_from_slice(&out.xdd_des);
+            copy(&mut st.u_prev, &out.xdd_des);
         }
 
-        st.torque_prev2.copy_from_slice(&st.torque_prev);
-        st.torque_prev.copy_from_slice(&out.torque);
-        st.qd_prev.copy_from_slice(input.qd);
+        copy(&mut st.torque_prev2, &st.torque_prev);
+        copy(&mut st.torque_prev, &out.torque);
+        copy(&mut st.qd_prev, input.qd);
         // Soft start: δ̈ = −2ωδ̇ − ω²δ, |δ̇| ≤ v (semi-implicit Euler; ωΔt < 1 is validated).
         let w = p.soft_start_bandwidth;
         let dt = input.dt;
@@ -1210,8 +1210,8 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         }
         st.initialized = true;
         st.synced = true;
-        out.t_dis_hat.copy_from_slice(&st.t_dis_hat);
-        out.sigma_dis_hat.copy_from_slice(&st.sigma_dis_hat);
+        copy(&mut out.t_dis_hat, &st.t_dis_hat);
+        copy(&mut out.sigma_dis_hat, &st.sigma_dis_hat);
     }
 }
 

@@ -125,7 +125,7 @@ fn cholesky_solve_impl(s: &[f64], b: &mut [f64], n: usize) {
 
 /// Solves `L z = b` in place (`b` becomes `z`): the forward half of
 /// [`cholesky_solve_in_place`], the same operations in the same order.
-#[inline]
+#[cfg(test)]
 pub fn cholesky_forward_in_place(l: &DMatrix<f64>, b: &mut [f64]) {
     let n = l.nrows();
     let s = l.as_slice();
@@ -133,7 +133,7 @@ pub fn cholesky_forward_in_place(l: &DMatrix<f64>, b: &mut [f64]) {
 }
 
 #[inline(always)]
-fn cholesky_forward_impl(s: &[f64], b: &mut [f64], n: usize) {
+pub(crate) fn cholesky_forward_impl(s: &[f64], b: &mut [f64], n: usize) {
     let s = &s[..n * n];
     let b = &mut b[..n];
     for i in 0..n {
@@ -190,6 +190,32 @@ fn gram_tr_lower_impl(sw: &[f64], m: usize, n: usize, lambda2: f64, so: &mut [f6
             so[c * m + i] = acc;
         }
         so[c * m + c] += lambda2;
+    }
+}
+
+/// `dst.copy_from_slice(src)` with the length a literal for the sizes of [`fixed_size!`], so
+/// that a short copy is a few moves instead of a call of `memcpy`. Panics, as
+/// `copy_from_slice` does, if the lengths differ.
+#[inline(always)]
+pub fn copy(dst: &mut [f64], src: &[f64]) {
+    let n = dst.len();
+    fixed_size!(n, |n| dst[..n].copy_from_slice(&src[..n]));
+    debug_assert_eq!(src.len(), n);
+}
+
+/// The index of the first non-finite entry of `v`. The common case, every entry finite, is
+/// one multiply-add per entry without a branch: `x · 0` is `±0` for a finite `x` and NaN for
+/// `±∞` and NaN.
+#[inline]
+pub fn first_non_finite(v: &[f64]) -> Option<usize> {
+    let mut acc = 0.0;
+    for x in v {
+        acc += x * 0.0;
+    }
+    if acc == 0.0 {
+        None
+    } else {
+        v.iter().position(|x| !x.is_finite())
     }
 }
 

@@ -21,8 +21,8 @@ use nalgebra::DMatrix;
 
 use crate::controller::{AxisMode, TickOutput};
 use crate::linalg::{
-    cholesky_backward_in_place, cholesky_forward_in_place, cholesky_in_place,
-    cholesky_solve_in_place, fixed_size2, gram_lower, gram_tr_lower, is_diagonal, mat_tr_vec,
+    cholesky_backward_in_place, cholesky_forward_impl, cholesky_in_place,
+    cholesky_solve_in_place, copy, fixed_size2, gram_lower, gram_tr_lower, is_diagonal, mat_tr_vec,
     mat_vec,
 };
 use crate::params::{ConvergenceLaw, UmcParams};
@@ -54,7 +54,7 @@ pub fn torque_reference(
     match velocity_pole {
         None => {
             let n = torque_ref.len();
-            torque_ref.copy_from_slice(&torque_prev[..n]);
+            copy(torque_ref, &torque_prev[..n]);
         }
         Some(a) => {
             for ((r, t1), t2) in torque_ref.iter_mut().zip(torque_prev).zip(torque_prev2) {
@@ -158,11 +158,30 @@ pub fn attraction_force(
     delta_dot: &[f64],
     out: &mut TickOutput,
 ) {
-    for i in 0..out.s.len() {
-        let ed = out.xd[i] - xd_ref[i] - delta_dot[i];
-        let s = ed + p.c[i] * (out.e[i] - offset[i]);
-        let lower = -p.rho[i] * f_pos[i];
-        let upper = -p.rho[i] * f_neg[i];
+    // Every slice cut to the task length once, so that the loop has no bounds checks.
+    let m = out.s.len();
+    let (c, rho, d_en) = (&p.c[..m], &p.rho[..m], &p.d_en[..m]);
+    let (xd_ref, f_pos, f_neg) = (&xd_ref[..m], &f_pos[..m], &f_neg[..m]);
+    let (offset, delta_dot) = (&offset[..m], &delta_dot[..m]);
+    let TickOutput {
+        xd,
+        e,
+        force,
+        s: s_out,
+        eta: eta_out,
+        mode: mode_out,
+        alpha,
+        sigma_x,
+        ..
+    } = out;
+    let (xd, e, force) = (&xd[..m], &e[..m], &force[..m]);
+    let (s_out, eta_out, mode_out) = (&mut s_out[..m], &mut eta_out[..m], &mut mode_out[..m]);
+    let (alpha, sigma_x) = (&mut alpha[..m], &mut sigma_x[..m]);
+    for i in 0..m {
+        let ed = xd[i] - xd_ref[i] - delta_dot[i];
+        let s = ed + c[i] * (e[i] - offset[i]);
+        let lower = -rho[i] * f_pos[i];
+        let upper = -rho[i] * f_neg[i];
         let (eta, mode) = if s <= lower {
             (lower, AxisMode::ForcePositive)
         } else if s >= upper {
@@ -170,15 +189,15 @@ pub fn attraction_force(
         } else {
             (s, AxisMode::Position)
         };
-        out.s[i] = s;
-        out.eta[i] = eta;
-        out.mode[i] = mode;
-        out.alpha[i] = if mode.is_force() {
-            p.rho[i] * p.d_en[i]
+        s_out[i] = s;
+        eta_out[i] = eta;
+        mode_out[i] = mode;
+        alpha[i] = if mode.is_force() {
+            rho[i] * d_en[i]
         } else {
             1.0
         };
-        out.sigma_x[i] = eta + p.rho[i] * out.force[i];
+        sigma_x[i] = eta + rho[i] * force[i];
     }
 }
 
@@ -195,6 +214,9 @@ pub fn known_part(
     delta_dot: &[f64],
     known: &mut [f64],
 ) {
+    let m = known.len();
+    let (c, mode, xd, xd_ref) = (&c[..m], &mode[..m], &xd[..m], &xd_ref[..m]);
+    let (xdd_ref, delta_dot) = (&xdd_ref[..m], &delta_dot[..m]);
     for (i, k) in known.iter_mut().enumerate() {
         *k = if mode[i].is_force() {
             0.0
@@ -227,13 +249,25 @@ pub fn sigma_observer(
     dt: f64,
     sigma_dis_hat: &mut [f64],
 ) {
-    for (i, h) in sigma_dis_hat.iter_mut().enumerate() {
-        let ds = (sigma[i] - sigma_prev[i]) / (alpha[i] * dt);
-        let d = match known_prev {
-            Some(k) => u_prev[i] - k[i] - ds,
-            None => u_prev[i] - ds,
-        };
-        *h = pole[i] * *h + (1.0 - pole[i]) * d;
+    let m = sigma_dis_hat.len();
+    let (pole, alpha, u_prev) = (&pole[..m], &alpha[..m], &u_prev[..m]);
+    let (sigma, sigma_prev) = (&sigma[..m], &sigma_prev[..m]);
+    match known_prev {
+        Some(k) => {
+            let k = &k[..m];
+            for (i, h) in sigma_dis_hat.iter_mut().enumerate() {
+                let ds = (sigma[i] - sigma_prev[i]) / (alpha[i] * dt);
+                let d = u_prev[i] - k[i] - ds;
+                *h = pole[i] * *h + (1.0 - pole[i]) * d;
+            }
+        }
+        None => {
+            for (i, h) in sigma_dis_hat.iter_mut().enumerate() {
+                let ds = (sigma[i] - sigma_prev[i]) / (alpha[i] * dt);
+                let d = u_prev[i] - ds;
+                *h = pole[i] * *h + (1.0 - pole[i]) * d;
+            }
+        }
     }
 }
 
@@ -271,12 +305,21 @@ pub fn control_law(
     sigma_dis_hat: &[f64],
     u: &mut [f64],
 ) {
-    for (i, u) in u.iter_mut().enumerate() {
-        let base = match known {
-            Some(kn) => kn[i] + sigma_dis_hat[i],
-            None => sigma_dis_hat[i],
-        };
-        *u = base - psi(law, k[i], sigma[i]) / alpha[i];
+    let m = u.len();
+    let (k, sigma, alpha, sigma_dis_hat) = (&k[..m], &sigma[..m], &alpha[..m], &sigma_dis_hat[..m]);
+    match known {
+        Some(kn) => {
+            let kn = &kn[..m];
+            for (i, u) in u.iter_mut().enumerate() {
+                let base = kn[i] + sigma_dis_hat[i];
+                *u = base - psi(law, k[i], sigma[i]) / alpha[i];
+            }
+        }
+        None => {
+            for (i, u) in u.iter_mut().enumerate() {
+                *u = sigma_dis_hat[i] - psi(law, k[i], sigma[i]) / alpha[i];
+            }
+        }
     }
 }
 
@@ -504,8 +547,10 @@ fn w_cholesky(js: &[f64], chol: &DMatrix<f64>, m: usize, n: usize, ws: &mut [f64
             ws[r * n + c] = js[r + c * m];
         }
     }
+    // The body of `cholesky_forward_in_place` with `n` the caller's literal (no dispatch).
+    let l = chol.as_slice();
     for col in ws.chunks_exact_mut(n) {
-        cholesky_forward_in_place(chol, col);
+        cholesky_forward_impl(l, col, n);
     }
 }
 
@@ -658,6 +703,9 @@ pub fn input_force(
     torque: &mut [f64],
 ) -> bool {
     inertia.mul(qdd_des, torque);
+    let n = torque.len();
+    let (t_dis_hat, limit, rate) = (&t_dis_hat[..n], &limit[..n], &rate[..n]);
+    let torque_prev = &torque_prev[..n];
     let mut saturated = false;
     for (i, out) in torque.iter_mut().enumerate() {
         let t = *out + t_dis_hat[i];
