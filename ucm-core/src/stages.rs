@@ -511,8 +511,10 @@ fn y_cholesky(js: &[f64], chol: &DMatrix<f64>, m: usize, n: usize, ys: &mut [f64
 /// (`w`, `n × m`, one forward substitution per task row) and the factor of
 /// $M = W^TW + \lambda^2 I = JA_n^{-1}J^T + \lambda^2 I$ (the lower triangle
 /// of `mm`); the back substitution $L^{-T}$ is left to [`resolve_factored`], which needs it
-/// once instead of once per task row. For a diagonal $A_n$ it is [`consistent_inverse`]
-/// ($W = Y = A_n^{-1}J^T$, bitwise the same).
+/// once instead of once per task row. For a diagonal $A_n$, and for tasks of fewer than
+/// three rows (where it would save one back substitution of a few instructions), it is
+/// [`consistent_inverse`] ($W = Y = A_n^{-1}J^T$, bitwise the same): the 2-DOF pantograph of
+/// the paper's experiments keeps the order of operations its results were validated with.
 ///
 /// # Errors
 /// [`KinematicsFault::Singular`] if $M$ is not positive definite.
@@ -524,7 +526,7 @@ pub fn consistent_inverse_factored(
     w: &mut DMatrix<f64>,
     mm: &mut DMatrix<f64>,
 ) -> Result<(), KinematicsFault> {
-    if inertia.diagonal {
+    if !uses_w(inertia, jac.nrows()) {
         return consistent_inverse(jac, inertia, lambda2, w, mm);
     }
     let (m, n) = jac.shape();
@@ -536,6 +538,13 @@ pub fn consistent_inverse_factored(
         return Err(KinematicsFault::Singular);
     }
     Ok(())
+}
+
+/// Whether [`consistent_inverse_factored`] writes $W = L^{-1}J^T$ (`true`) or
+/// $Y = A_n^{-1}J^T$: a full $A_n$ and at least three task rows.
+#[inline]
+fn uses_w(inertia: &InertiaFactor, m: usize) -> bool {
+    !inertia.diagonal && m >= 3
 }
 
 /// $W = L^{-1}J^T$: column r of W is $L^{-1}$ (row r of J)ᵀ, written and solved in place.
@@ -556,8 +565,8 @@ fn w_cholesky(js: &[f64], chol: &DMatrix<f64>, m: usize, n: usize, ws: &mut [f64
 
 /// [`resolve`] with `w` and `mm` from [`consistent_inverse_factored`]:
 /// $\ddot q^{des} = \ddot q_0 + L^{-T}W M^{-1}(\ddot x^{des} - J\ddot q_0)$ (one back
-/// substitution), or exactly [`resolve`] for a diagonal $A_n$. Scratch and aliasing as in
-/// [`resolve`].
+/// substitution), or exactly [`resolve`] where [`consistent_inverse_factored`] wrote $Y$
+/// (a diagonal $A_n$, fewer than three task rows). Scratch and aliasing as in [`resolve`].
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn resolve_factored(
@@ -571,7 +580,7 @@ pub fn resolve_factored(
     tmp_n: &mut [f64],
     qdd_des: &mut [f64],
 ) {
-    if inertia.diagonal {
+    if !uses_w(inertia, jac.nrows()) {
         resolve(jac, w, mm, xdd_des, qdd_0, tmp_m, tmp_n, qdd_des);
         return;
     }
@@ -1080,14 +1089,28 @@ mod tests {
                 }
             }
         }
-        // A singular M is reported.
+        // Two task rows with a full A_n keep Y = A⁻¹Jᵀ, bitwise.
         let mut inertia = InertiaFactor::new(2);
         inertia
             .matrix_mut()
-            .copy_from(&DMatrix::from_row_slice(2, 2, &[2.0, 1.0, 1.0, 2.0]));
+            .copy_from(&DMatrix::from_row_slice(2, 2, &[2.0, 0.3, 0.3, 1.0]));
         assert!(inertia.factor());
-        let zero = DMatrix::zeros(2, 2);
-        let (mut w, mut mm) = (DMatrix::zeros(2, 2), DMatrix::zeros(2, 2));
+        let j2 = DMatrix::from_row_slice(2, 2, &[1.0, 0.5, -0.2, 0.8]);
+        let (mut y, mut w) = (DMatrix::zeros(2, 2), DMatrix::zeros(2, 2));
+        let (mut m1, mut m2) = (DMatrix::zeros(2, 2), DMatrix::zeros(2, 2));
+        consistent_inverse(&j2, &inertia, 0.0, &mut y, &mut m1).unwrap();
+        consistent_inverse_factored(&j2, &inertia, 0.0, &mut w, &mut m2).unwrap();
+        assert_eq!(y, w);
+        // A singular M is reported (W path: a full 3 × 3 A_n, three task rows).
+        let mut inertia = InertiaFactor::new(3);
+        inertia.matrix_mut().copy_from(&DMatrix::from_row_slice(
+            3,
+            3,
+            &[2.0, 1.0, 0.0, 1.0, 2.0, 0.0, 0.0, 0.0, 1.0],
+        ));
+        assert!(inertia.factor());
+        let zero = DMatrix::zeros(3, 3);
+        let (mut w, mut mm) = (DMatrix::zeros(3, 3), DMatrix::zeros(3, 3));
         assert_eq!(
             consistent_inverse_factored(&zero, &inertia, 0.0, &mut w, &mut mm),
             Err(KinematicsFault::Singular)
