@@ -14,8 +14,7 @@ use std::time::Instant;
 
 use nalgebra::DMatrix;
 use ucm_core::{
-    ConstantInertia, Kinematics, KinematicsInertia, TickInput, TickOutput, Umc, UmcParams,
-    UmcState,
+    ConstantInertia, Kinematics, KinematicsInertia, TickInput, TickOutput, Umc, UmcParams, UmcState,
 };
 use ucm_kinematics::{
     ChainDynamics, DynamicsData, ModelInertia, Pantograph, Pose6, Pose6Dynamics, SerialChain,

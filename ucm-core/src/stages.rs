@@ -21,9 +21,8 @@ use nalgebra::DMatrix;
 
 use crate::controller::{AxisMode, TickOutput};
 use crate::linalg::{
-    cholesky_backward_in_place, cholesky_forward_impl, cholesky_in_place,
-    cholesky_solve_in_place, copy, fixed_size2, gram_lower, gram_tr_lower, is_diagonal, mat_tr_vec,
-    mat_vec,
+    cholesky_backward_in_place, cholesky_forward_impl, cholesky_in_place, cholesky_solve_in_place,
+    copy, fixed_size2, gram_lower, gram_tr_lower, is_diagonal, mat_tr_vec, mat_vec,
 };
 use crate::params::{ConvergenceLaw, UmcParams};
 use crate::plugin::KinematicsFault;

@@ -701,7 +701,11 @@ fn controller_with_one_pass_ticks_like_two_passes() {
     let x_ref = [0.4, 0.0, 0.5, 1.0, 0.0, 0.0, 0.0];
     for k in 0..200 {
         let d = 1e-3 * (k as f64 * 0.05).sin();
-        let q: Vec<f64> = q0.iter().enumerate().map(|(i, q)| q + d * i as f64).collect();
+        let q: Vec<f64> = q0
+            .iter()
+            .enumerate()
+            .map(|(i, q)| q + d * i as f64)
+            .collect();
         let input = TickInput {
             q: &q,
             qd: &[0.01; 7],
