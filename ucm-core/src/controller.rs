@@ -301,7 +301,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         let n = dims.dof;
         let q0 = vec![0.0; n];
         let mut a_n = DMatrix::zeros(n, n);
-        if inertia.from_kinematics() {
+        if inertia.is_from_kinematics() {
             // A_n from the kinematics' own pass (KinematicsInertia); q = 0 may be outside a
             // closed chain's assembly space, so only a provider without inertia is an error.
             let mut ks = kin.new_scratch();
@@ -776,7 +776,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
 
         // Nominal inertia A_n(q), factored (once if it is constant).
         if !(self.inertia.is_constant() && st.inertia.is_factored()) {
-            if self.inertia.from_kinematics() {
+            if self.inertia.is_from_kinematics() {
                 // From the frames of the forward pass above (KinematicsInertia).
                 if !self
                     .kin

@@ -222,7 +222,7 @@ pub trait NominalInertia {
     /// ([`Kinematics::inertia_after_forward`], one kinematic pass for both) instead of calling
     /// [`inertia`](NominalInertia::inertia). Default: `false`; `true` only for
     /// [`KinematicsInertia`].
-    fn from_kinematics(&self) -> bool {
+    fn is_from_kinematics(&self) -> bool {
         false
     }
 }
@@ -238,8 +238,8 @@ impl<T: NominalInertia + ?Sized> NominalInertia for &T {
     fn is_constant(&self) -> bool {
         (**self).is_constant()
     }
-    fn from_kinematics(&self) -> bool {
-        (**self).from_kinematics()
+    fn is_from_kinematics(&self) -> bool {
+        (**self).is_from_kinematics()
     }
 }
 
@@ -254,8 +254,8 @@ impl<T: NominalInertia + ?Sized> NominalInertia for alloc::boxed::Box<T> {
     fn is_constant(&self) -> bool {
         (**self).is_constant()
     }
-    fn from_kinematics(&self) -> bool {
-        (**self).from_kinematics()
+    fn is_from_kinematics(&self) -> bool {
+        (**self).is_from_kinematics()
     }
 }
 
@@ -310,11 +310,11 @@ impl NominalInertia for KinematicsInertia {
     type Scratch = ();
     fn new_scratch(&self) {}
     /// Has no model of its own: writes NaN (the controller never calls it, see
-    /// [`from_kinematics`](NominalInertia::from_kinematics)).
+    /// [`is_from_kinematics`](NominalInertia::is_from_kinematics)).
     fn inertia(&self, _scratch: &mut (), _q: &[f64], a_n: &mut DMatrix<f64>) {
         a_n.fill(f64::NAN);
     }
-    fn from_kinematics(&self) -> bool {
+    fn is_from_kinematics(&self) -> bool {
         true
     }
 }
