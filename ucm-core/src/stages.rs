@@ -10,7 +10,7 @@
 //! | [`task_velocity`], [`transpose_map`] | (26), (29) |
 //! | [`attraction_force`] | (27)-(28), α (15) |
 //! | [`known_part`], [`sigma_observer`], [`control_law`], [`saturated_speed_limit`] | (16), (21), (22)-(25) |
-//! | [`InertiaFactor`], [`consistent_inverse`], [`solve_task`], [`resolve`], [`null_space_torque`] | $\ddot q^{des} = J^\#\ddot x^{des} + N\ddot q_0$ |
+//! | [`InertiaFactor`], [`consistent_inverse`], [`consistent_inverse_factored`], [`solve_task`], [`resolve`], [`resolve_factored`], [`null_space_torque`] | $\ddot q^{des} = J^\#\ddot x^{des} + N\ddot q_0$ |
 //! | [`input_force`] | (4) with limits |
 //!
 //! Every function reads and writes only the slices it is given; lengths are the caller's
@@ -21,8 +21,8 @@ use nalgebra::DMatrix;
 
 use crate::controller::{AxisMode, TickOutput};
 use crate::linalg::{
-    cholesky_in_place, cholesky_solve_in_place, fixed_size2, gram_lower, is_diagonal, mat_tr_vec,
-    mat_vec,
+    cholesky_backward_in_place, cholesky_forward_impl, cholesky_in_place, cholesky_solve_in_place,
+    copy, fixed_size2, gram_lower, gram_tr_lower, is_diagonal, mat_tr_vec, mat_vec,
 };
 use crate::params::{ConvergenceLaw, UmcParams};
 use crate::plugin::KinematicsFault;
@@ -53,7 +53,7 @@ pub fn torque_reference(
     match velocity_pole {
         None => {
             let n = torque_ref.len();
-            torque_ref.copy_from_slice(&torque_prev[..n]);
+            copy(torque_ref, &torque_prev[..n]);
         }
         Some(a) => {
             for ((r, t1), t2) in torque_ref.iter_mut().zip(torque_prev).zip(torque_prev2) {
@@ -157,11 +157,30 @@ pub fn attraction_force(
     delta_dot: &[f64],
     out: &mut TickOutput,
 ) {
-    for i in 0..out.s.len() {
-        let ed = out.xd[i] - xd_ref[i] - delta_dot[i];
-        let s = ed + p.c[i] * (out.e[i] - offset[i]);
-        let lower = -p.rho[i] * f_pos[i];
-        let upper = -p.rho[i] * f_neg[i];
+    // Every slice cut to the task length once, so that the loop has no bounds checks.
+    let m = out.s.len();
+    let (c, rho, d_en) = (&p.c[..m], &p.rho[..m], &p.d_en[..m]);
+    let (xd_ref, f_pos, f_neg) = (&xd_ref[..m], &f_pos[..m], &f_neg[..m]);
+    let (offset, delta_dot) = (&offset[..m], &delta_dot[..m]);
+    let TickOutput {
+        xd,
+        e,
+        force,
+        s: s_out,
+        eta: eta_out,
+        mode: mode_out,
+        alpha,
+        sigma_x,
+        ..
+    } = out;
+    let (xd, e, force) = (&xd[..m], &e[..m], &force[..m]);
+    let (s_out, eta_out, mode_out) = (&mut s_out[..m], &mut eta_out[..m], &mut mode_out[..m]);
+    let (alpha, sigma_x) = (&mut alpha[..m], &mut sigma_x[..m]);
+    for i in 0..m {
+        let ed = xd[i] - xd_ref[i] - delta_dot[i];
+        let s = ed + c[i] * (e[i] - offset[i]);
+        let lower = -rho[i] * f_pos[i];
+        let upper = -rho[i] * f_neg[i];
         let (eta, mode) = if s <= lower {
             (lower, AxisMode::ForcePositive)
         } else if s >= upper {
@@ -169,15 +188,15 @@ pub fn attraction_force(
         } else {
             (s, AxisMode::Position)
         };
-        out.s[i] = s;
-        out.eta[i] = eta;
-        out.mode[i] = mode;
-        out.alpha[i] = if mode.is_force() {
-            p.rho[i] * p.d_en[i]
+        s_out[i] = s;
+        eta_out[i] = eta;
+        mode_out[i] = mode;
+        alpha[i] = if mode.is_force() {
+            rho[i] * d_en[i]
         } else {
             1.0
         };
-        out.sigma_x[i] = eta + p.rho[i] * out.force[i];
+        sigma_x[i] = eta + rho[i] * force[i];
     }
 }
 
@@ -194,6 +213,9 @@ pub fn known_part(
     delta_dot: &[f64],
     known: &mut [f64],
 ) {
+    let m = known.len();
+    let (c, mode, xd, xd_ref) = (&c[..m], &mode[..m], &xd[..m], &xd_ref[..m]);
+    let (xdd_ref, delta_dot) = (&xdd_ref[..m], &delta_dot[..m]);
     for (i, k) in known.iter_mut().enumerate() {
         *k = if mode[i].is_force() {
             0.0
@@ -226,13 +248,25 @@ pub fn sigma_observer(
     dt: f64,
     sigma_dis_hat: &mut [f64],
 ) {
-    for (i, h) in sigma_dis_hat.iter_mut().enumerate() {
-        let ds = (sigma[i] - sigma_prev[i]) / (alpha[i] * dt);
-        let d = match known_prev {
-            Some(k) => u_prev[i] - k[i] - ds,
-            None => u_prev[i] - ds,
-        };
-        *h = pole[i] * *h + (1.0 - pole[i]) * d;
+    let m = sigma_dis_hat.len();
+    let (pole, alpha, u_prev) = (&pole[..m], &alpha[..m], &u_prev[..m]);
+    let (sigma, sigma_prev) = (&sigma[..m], &sigma_prev[..m]);
+    match known_prev {
+        Some(k) => {
+            let k = &k[..m];
+            for (i, h) in sigma_dis_hat.iter_mut().enumerate() {
+                let ds = (sigma[i] - sigma_prev[i]) / (alpha[i] * dt);
+                let d = u_prev[i] - k[i] - ds;
+                *h = pole[i] * *h + (1.0 - pole[i]) * d;
+            }
+        }
+        None => {
+            for (i, h) in sigma_dis_hat.iter_mut().enumerate() {
+                let ds = (sigma[i] - sigma_prev[i]) / (alpha[i] * dt);
+                let d = u_prev[i] - ds;
+                *h = pole[i] * *h + (1.0 - pole[i]) * d;
+            }
+        }
     }
 }
 
@@ -270,12 +304,21 @@ pub fn control_law(
     sigma_dis_hat: &[f64],
     u: &mut [f64],
 ) {
-    for (i, u) in u.iter_mut().enumerate() {
-        let base = match known {
-            Some(kn) => kn[i] + sigma_dis_hat[i],
-            None => sigma_dis_hat[i],
-        };
-        *u = base - psi(law, k[i], sigma[i]) / alpha[i];
+    let m = u.len();
+    let (k, sigma, alpha, sigma_dis_hat) = (&k[..m], &sigma[..m], &alpha[..m], &sigma_dis_hat[..m]);
+    match known {
+        Some(kn) => {
+            let kn = &kn[..m];
+            for (i, u) in u.iter_mut().enumerate() {
+                let base = kn[i] + sigma_dis_hat[i];
+                *u = base - psi(law, k[i], sigma[i]) / alpha[i];
+            }
+        }
+        None => {
+            for (i, u) in u.iter_mut().enumerate() {
+                *u = sigma_dis_hat[i] - psi(law, k[i], sigma[i]) / alpha[i];
+            }
+        }
     }
 }
 
@@ -462,6 +505,107 @@ fn y_cholesky(js: &[f64], chol: &DMatrix<f64>, m: usize, n: usize, ys: &mut [f64
     }
 }
 
+/// [`consistent_inverse`] in the form [`crate::Umc::step`] uses, with half the triangular
+/// solves for a full $A_n$: with its Cholesky factor $A_n = LL^T$, writes $W = L^{-1}J^T$
+/// (`w`, `n × m`, one forward substitution per task row) and the factor of
+/// $M = W^TW + \lambda^2 I = JA_n^{-1}J^T + \lambda^2 I$ (the lower triangle
+/// of `mm`); the back substitution $L^{-T}$ is left to [`resolve_factored`], which needs it
+/// once instead of once per task row. For a diagonal $A_n$, and for tasks of fewer than
+/// three rows (where it would save one back substitution of a few instructions), it is
+/// [`consistent_inverse`] ($W = Y = A_n^{-1}J^T$, bitwise the same): the 2-DOF pantograph of
+/// the paper's experiments keeps the order of operations its results were validated with.
+///
+/// # Errors
+/// [`KinematicsFault::Singular`] if $M$ is not positive definite.
+#[inline]
+pub fn consistent_inverse_factored(
+    jac: &DMatrix<f64>,
+    inertia: &InertiaFactor,
+    lambda2: f64,
+    w: &mut DMatrix<f64>,
+    mm: &mut DMatrix<f64>,
+) -> Result<(), KinematicsFault> {
+    if !uses_w(inertia, jac.nrows()) {
+        return consistent_inverse(jac, inertia, lambda2, w, mm);
+    }
+    let (m, n) = jac.shape();
+    let ws = w.as_mut_slice();
+    let js = jac.as_slice();
+    fixed_size2!(m, n, |m, n| w_cholesky(js, &inertia.chol, m, n, ws));
+    gram_tr_lower(w, lambda2, mm);
+    if !cholesky_in_place(mm) {
+        return Err(KinematicsFault::Singular);
+    }
+    Ok(())
+}
+
+/// Whether [`consistent_inverse_factored`] writes $W = L^{-1}J^T$ (`true`) or
+/// $Y = A_n^{-1}J^T$: a full $A_n$ and at least three task rows.
+#[inline]
+fn uses_w(inertia: &InertiaFactor, m: usize) -> bool {
+    !inertia.diagonal && m >= 3
+}
+
+/// $W = L^{-1}J^T$: column r of W is $L^{-1}$ (row r of J)ᵀ, written and solved in place.
+#[inline(always)]
+fn w_cholesky(js: &[f64], chol: &DMatrix<f64>, m: usize, n: usize, ws: &mut [f64]) {
+    let (js, ws) = (&js[..m * n], &mut ws[..m * n]);
+    for r in 0..m {
+        for c in 0..n {
+            ws[r * n + c] = js[r + c * m];
+        }
+    }
+    // The body of `cholesky_forward_in_place` with `n` the caller's literal (no dispatch).
+    let l = chol.as_slice();
+    for col in ws.chunks_exact_mut(n) {
+        cholesky_forward_impl(l, col, n);
+    }
+}
+
+/// [`resolve`] with `w` and `mm` from [`consistent_inverse_factored`]:
+/// $\ddot q^{des} = \ddot q_0 + L^{-T}W M^{-1}(\ddot x^{des} - J\ddot q_0)$ (one back
+/// substitution), or exactly [`resolve`] where [`consistent_inverse_factored`] wrote $Y$
+/// (a diagonal $A_n$, fewer than three task rows). Scratch and aliasing as in [`resolve`].
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn resolve_factored(
+    jac: &DMatrix<f64>,
+    inertia: &InertiaFactor,
+    w: &DMatrix<f64>,
+    mm: &DMatrix<f64>,
+    xdd_des: &[f64],
+    qdd_0: Option<&[f64]>,
+    tmp_m: &mut [f64],
+    tmp_n: &mut [f64],
+    qdd_des: &mut [f64],
+) {
+    if !uses_w(inertia, jac.nrows()) {
+        resolve(jac, w, mm, xdd_des, qdd_0, tmp_m, tmp_n, qdd_des);
+        return;
+    }
+    let m = jac.nrows();
+    match qdd_0 {
+        None => {
+            tmp_m[..m].copy_from_slice(&xdd_des[..m]);
+            cholesky_solve_in_place(mm, tmp_m);
+            mat_vec(w, tmp_m, qdd_des);
+            cholesky_backward_in_place(&inertia.chol, qdd_des);
+        }
+        Some(q0) => {
+            mat_vec(jac, q0, tmp_m);
+            for (t, x) in tmp_m[..m].iter_mut().zip(xdd_des) {
+                *t = x - *t;
+            }
+            cholesky_solve_in_place(mm, tmp_m);
+            mat_vec(w, tmp_m, tmp_n);
+            cholesky_backward_in_place(&inertia.chol, tmp_n);
+            for ((o, a), b) in qdd_des.iter_mut().zip(q0).zip(tmp_n.iter()) {
+                *o = a + b;
+            }
+        }
+    }
+}
+
 /// Solves $M y = b$ in place with the factor of $M = JA_n^{-1}J^T + \lambda^2 I$ from
 /// [`consistent_inverse`] (or of $JJ^T + \lambda^2 I$ from [`task_force`]); for example the
 /// task inertia $\Lambda = M^{-1}$ column by column.
@@ -567,6 +711,9 @@ pub fn input_force(
     torque: &mut [f64],
 ) -> bool {
     inertia.mul(qdd_des, torque);
+    let n = torque.len();
+    let (t_dis_hat, limit, rate) = (&t_dis_hat[..n], &limit[..n], &rate[..n]);
+    let torque_prev = &torque_prev[..n];
     let mut saturated = false;
     for (i, out) in torque.iter_mut().enumerate() {
         let t = *out + t_dis_hat[i];
@@ -899,6 +1046,74 @@ mod tests {
         full.matrix_mut()
             .copy_from(&DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]));
         assert!(!full.factor());
+    }
+
+    #[test]
+    fn factored_resolution_is_the_resolution() {
+        // A full 7 × 7 A_n and a 6 × 7 J: W = L⁻¹Jᵀ with one back substitution gives the
+        // q̈ of Y = A⁻¹Jᵀ to rounding; a diagonal A_n gives it bitwise.
+        let (n, m) = (7, 6);
+        let b = DMatrix::from_fn(n, n, |i, j| ((i * 7 + j * 3) as f64 * 0.37).sin());
+        let a = &b * b.transpose() + DMatrix::identity(n, n) * 0.5;
+        let jac = DMatrix::from_fn(m, n, |i, j| ((i * 5 + j * 11) as f64 * 0.21).cos());
+        let xdd = [0.3, -1.0, 0.2, 0.5, 0.0, -0.7];
+        let q0 = [0.1, 0.2, -0.3, 0.4, 0.0, 0.5, -0.6];
+        for full in [true, false] {
+            let mut inertia = InertiaFactor::new(n);
+            if full {
+                inertia.matrix_mut().copy_from(&a);
+            } else {
+                inertia
+                    .matrix_mut()
+                    .copy_from(&DMatrix::from_diagonal(&a.diagonal()));
+            }
+            assert!(inertia.factor());
+            let (mut y, mut w) = (DMatrix::zeros(n, m), DMatrix::zeros(n, m));
+            let (mut m1, mut m2) = (DMatrix::zeros(m, m), DMatrix::zeros(m, m));
+            consistent_inverse(&jac, &inertia, 1e-4, &mut y, &mut m1).unwrap();
+            consistent_inverse_factored(&jac, &inertia, 1e-4, &mut w, &mut m2).unwrap();
+            let (mut tm, mut tn) = ([0.0; 6], [0.0; 7]);
+            for posture in [None, Some(&q0[..])] {
+                let (mut r1, mut r2) = ([0.0; 7], [0.0; 7]);
+                resolve(&jac, &y, &m1, &xdd, posture, &mut tm, &mut tn, &mut r1);
+                resolve_factored(
+                    &jac, &inertia, &w, &m2, &xdd, posture, &mut tm, &mut tn, &mut r2,
+                );
+                for (u, v) in r1.iter().zip(&r2) {
+                    if full {
+                        assert!((u - v).abs() <= 1e-10 * (1.0 + u.abs()), "{u} {v}");
+                    } else {
+                        assert_eq!(u.to_bits(), v.to_bits());
+                    }
+                }
+            }
+        }
+        // Two task rows with a full A_n keep Y = A⁻¹Jᵀ, bitwise.
+        let mut inertia = InertiaFactor::new(2);
+        inertia
+            .matrix_mut()
+            .copy_from(&DMatrix::from_row_slice(2, 2, &[2.0, 0.3, 0.3, 1.0]));
+        assert!(inertia.factor());
+        let j2 = DMatrix::from_row_slice(2, 2, &[1.0, 0.5, -0.2, 0.8]);
+        let (mut y, mut w) = (DMatrix::zeros(2, 2), DMatrix::zeros(2, 2));
+        let (mut m1, mut m2) = (DMatrix::zeros(2, 2), DMatrix::zeros(2, 2));
+        consistent_inverse(&j2, &inertia, 0.0, &mut y, &mut m1).unwrap();
+        consistent_inverse_factored(&j2, &inertia, 0.0, &mut w, &mut m2).unwrap();
+        assert_eq!(y, w);
+        // A singular M is reported (W path: a full 3 × 3 A_n, three task rows).
+        let mut inertia = InertiaFactor::new(3);
+        inertia.matrix_mut().copy_from(&DMatrix::from_row_slice(
+            3,
+            3,
+            &[2.0, 1.0, 0.0, 1.0, 2.0, 0.0, 0.0, 0.0, 1.0],
+        ));
+        assert!(inertia.factor());
+        let zero = DMatrix::zeros(3, 3);
+        let (mut w, mut mm) = (DMatrix::zeros(3, 3), DMatrix::zeros(3, 3));
+        assert_eq!(
+            consistent_inverse_factored(&zero, &inertia, 0.0, &mut w, &mut mm),
+            Err(KinematicsFault::Singular)
+        );
     }
 
     #[test]
