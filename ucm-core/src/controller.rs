@@ -209,6 +209,10 @@ pub struct UmcState<K: Kinematics, I: NominalInertia, M: TorqueModel> {
     xx_avg: Vec<f64>,
     k_hat: Vec<f64>,
     xd_lp: Vec<f64>,
+    /// The joint positions last tick and the task velocity from their difference, low-passed
+    /// (`StiffnessScheduling::damping_velocity_bandwidth`).
+    q_last: Vec<f64>,
+    xd_diff: Vec<f64>,
     /// RFOB friction correction ([`crate::FrictionAdaptation`]): the learned Coulomb
     /// amplitude `ĉ` per joint (N·m, N), its value before this tick (restored after a
     /// numerical fault), the corrected estimate `T̂_e − ĉ φ`, and the time every task axis has
@@ -425,8 +429,11 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             f_lp: vec![0.0; m],
             fx_avg: vec![0.0; m],
             xx_avg: vec![0.0; m],
-            k_hat: self.params.stiffness.nominal.clone(),
+            // 0: the first tick sets the estimate with no data (`K_en`).
+            k_hat: vec![0.0; m],
             xd_lp: vec![0.0; m],
+            q_last: vec![0.0; n],
+            xd_diff: vec![0.0; m],
             c_hat: vec![0.0; n],
             c_hat_hold: vec![0.0; n],
             t_ext_corr: vec![0.0; n],
@@ -523,6 +530,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                             st.xx_avg[i],
                             st.k_hat[i],
                             st.xd_lp[i],
+                            st.xd_diff[i],
                         ];
                         if !vals.iter().all(|v| v.is_finite()) {
                             for v in [
@@ -533,6 +541,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                                 &mut st.xx_avg,
                                 &mut st.k_hat,
                                 &mut st.xd_lp,
+                                &mut st.xd_diff,
                             ] {
                                 v[i] = 0.0;
                             }
@@ -899,11 +908,13 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         if p.null_space.posture.is_none() {
             st.posture.copy_from_slice(input.q);
         }
+        st.q_last.copy_from_slice(input.q);
         for i in 0..self.dims.task {
             st.x_int[i] = 0.0;
             st.x_lp[i] = 0.0;
             st.f_lp[i] = 0.0;
             st.xd_lp[i] = out.xd[i];
+            st.xd_diff[i] = out.xd[i];
             st.offset[i] = if p.soft_start_speed[i].is_finite() {
                 out.e[i]
             } else {
@@ -963,12 +974,29 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         out: &mut TickOutput,
     ) {
         let p = &self.params;
-        let ae = libm::exp(-p.stiffness.estimate_bandwidth * dt);
-        let ah = libm::exp(-p.stiffness.damping_highpass * dt);
+        let sp = &p.stiffness;
+        let ae = libm::exp(-sp.estimate_bandwidth * dt);
+        let ah = libm::exp(-sp.damping_highpass * dt);
+        // The damping velocity: J (q_k − q_{k−1}) / Δt, low-passed (or the velocity input).
+        let av = match sp.damping_velocity_bandwidth {
+            Some(w) if w.is_finite() => libm::exp(-w * dt),
+            _ => 0.0,
+        };
         for i in 0..self.dims.task {
-            let k_en = p.stiffness.nominal[i];
+            let xd_d = match sp.damping_velocity_bandwidth {
+                Some(_) if advance => {
+                    let mut v = 0.0;
+                    for j in 0..self.dims.dof {
+                        v += st.jac[(i, j)] * (input.q[j] - st.q_last[j]);
+                    }
+                    av * st.xd_diff[i] + (1.0 - av) * v / dt
+                }
+                _ => out.xd[i],
+            };
+            st.xd_diff[i] = xd_d;
+            let k_en = sp.nominal[i];
             if st.k_hat[i] < k_en {
-                st.k_hat[i] = k_en;
+                st.k_hat[i] = stiffness_estimate(sp, k_en, 0.0, 0.0);
             }
             // The position along the axis as the integral of ẋ (only its changes matter;
             // this works in any task tangent space).
@@ -986,18 +1014,18 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 st.fx_avg[i] = ae * st.fx_avg[i] + (1.0 - ae) * ft * xt;
                 st.xx_avg[i] = ae * st.xx_avg[i] + (1.0 - ae) * xt * xt;
                 if st.xx_avg[i] > STIFFNESS_MIN_EXCITATION {
-                    st.k_hat[i] =
-                        (st.fx_avg[i] / st.xx_avg[i]).clamp(k_en, k_en * p.stiffness.max_ratio);
+                    st.k_hat[i] = stiffness_estimate(sp, k_en, st.fx_avg[i], st.xx_avg[i]);
                 }
             }
-            let hp = out.xd[i] - st.xd_lp[i];
-            st.xd_lp[i] = ah * st.xd_lp[i] + (1.0 - ah) * out.xd[i];
+            let hp = xd_d - st.xd_lp[i];
+            st.xd_lp[i] = ah * st.xd_lp[i] + (1.0 - ah) * xd_d;
             let inv_f = st.k_hat[i] / k_en;
             if out.mode[i].is_force() && inv_f > 1.0 {
                 out.alpha[i] *= inv_f;
-                out.sigma_x[i] += p.rho[i] * p.d_en[i] * (inv_f - 1.0) * hp;
+                out.sigma_x[i] += p.rho[i] * p.d_en[i] * sp.damping_scale * (inv_f - 1.0) * hp;
             }
         }
+        st.q_last.copy_from_slice(input.q);
     }
 
     /// [`TaskAlpha::PaperLiteral`]: (21)-(22) on σ^q per joint, with the configuration-space
@@ -1179,6 +1207,17 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         st.synced = true;
         out.t_dis_hat.copy_from_slice(&st.t_dis_hat);
         out.sigma_dis_hat.copy_from_slice(&st.sigma_dis_hat);
+    }
+}
+
+/// The stiffness estimate of [`crate::StiffnessScheduling`] from the averaged products
+/// `fx = LPF(F̃ x̃)` and `xx = LPF(x̃²)`: the regression `fx / xx` clamped to
+/// `[K_en, max_ratio K_en]`, or `K_en` without data (`xx = 0`).
+fn stiffness_estimate(sp: &crate::StiffnessScheduling, k_en: f64, fx: f64, xx: f64) -> f64 {
+    if xx > 0.0 {
+        (fx / xx).clamp(k_en, k_en * sp.max_ratio)
+    } else {
+        k_en
     }
 }
 

@@ -163,6 +163,15 @@ pub struct StiffnessScheduling {
     pub damping_highpass: f64,
     /// Largest `K̂_e / K_en`. Default 1000.
     pub max_ratio: f64,
+    /// Bandwidth of the velocity the virtual damping acts on, rad/s: `None` (default) uses the
+    /// controller's velocity input `ẋ = J q̇`; `Some(ω)` the task-space difference of the joint
+    /// positions, `J (q_k − q_{k−1}) / Δt`, through a first-order low-pass of bandwidth `ω`
+    /// (`INFINITY`: unfiltered). A velocity estimate filtered at 2000 rad/s lags 0.5 ms,
+    /// 30 ° at the 1 140 rad/s resonance of a 200 kN/m contact on the pantograph.
+    pub damping_velocity_bandwidth: Option<f64>,
+    /// Scale of the virtual damping, 1 (dimensionless): `D_v = s D_en (K̂_e / K_en − 1)`.
+    /// Default 1.
+    pub damping_scale: f64,
 }
 
 /// Online correction of the reaction force observer's Coulomb friction model (issue 12,
@@ -317,6 +326,8 @@ impl UmcParams {
                 estimate_bandwidth: 100.0,
                 damping_highpass: 50.0,
                 max_ratio: 1000.0,
+                damping_velocity_bandwidth: None,
+                damping_scale: 1.0,
             },
             rfob_friction: FrictionAdaptation {
                 enabled: false,
@@ -472,6 +483,10 @@ impl UmcParams {
             1.0,
         )?;
         positive("stiffness.max_ratio", 0, self.stiffness.max_ratio)?;
+        if let Some(w) = self.stiffness.damping_velocity_bandwidth {
+            positive_or_inf("stiffness.damping_velocity_bandwidth", 0, w)?;
+        }
+        nonnegative("stiffness.damping_scale", 0, self.stiffness.damping_scale)?;
         if self.stiffness.max_ratio < 1.0 {
             return Err(ParamError::OutOfRange {
                 field: "stiffness.max_ratio",

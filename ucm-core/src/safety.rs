@@ -29,6 +29,14 @@ pub struct SafetyLimits {
     pub force_reference_cap: f64,
     /// Contact force magnitude on any task axis that latches a fault, N. Default `+∞`.
     pub contact_force_fault: f64,
+    /// How long the contact force must stay above `contact_force_fault` on an axis, without a
+    /// tick below it, before the fault latches, s. Default 0 (the first tick above latches).
+    /// An impact on a stiff surface peaks at about `v √(K_e Λ)` for about half a period of the
+    /// contact's resonance `√(K_e / Λ)` (1.2 ms at 1 MN/m on the pantograph), whatever the
+    /// controller does; a controller that pushes too hard stays above the cap. A few
+    /// milliseconds tell the two apart (`docs/robustness.md`, "Stiff contact without being
+    /// told").
+    pub contact_force_fault_time: f64,
     /// Task speed `|ẋ_i|` on an axis in position mode that latches a fault, m/s (rad/s).
     /// Default `+∞`.
     pub free_speed_fault: f64,
@@ -45,6 +53,7 @@ impl Default for SafetyLimits {
         Self {
             force_reference_cap: f64::INFINITY,
             contact_force_fault: f64::INFINITY,
+            contact_force_fault_time: 0.0,
             free_speed_fault: f64::INFINITY,
             min_period_ratio: 0.2,
             max_period_ratio: 5.0,
@@ -99,6 +108,8 @@ pub struct SupervisorState<K: Kinematics, I: NominalInertia, M: TorqueModel> {
     fault: Option<Fault>,
     f_pos: Vec<f64>,
     f_neg: Vec<f64>,
+    /// Per task axis, how long the contact force has been above `contact_force_fault`, s.
+    over_time: Vec<f64>,
     /// The torque output last tick (the rate limit is measured from it).
     last: Vec<f64>,
 }
@@ -114,6 +125,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> SupervisorState<K, I, M> 
     /// Returns the fault that was cleared.
     pub fn resume(&mut self) -> Option<Fault> {
         self.umc.reset();
+        self.over_time.fill(0.0);
         self.fault.take()
     }
 
@@ -148,6 +160,21 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Supervisor<K, I, M> {
                 });
             }
         }
+        let t = limits.contact_force_fault_time;
+        if !t.is_finite() {
+            return Err(ParamError::NotFinite {
+                field: "contact_force_fault_time",
+                index: 0,
+                value: t,
+            });
+        }
+        if t < 0.0 {
+            return Err(ParamError::Negative {
+                field: "contact_force_fault_time",
+                index: 0,
+                value: t,
+            });
+        }
         if limits.min_period_ratio >= limits.max_period_ratio
             || limits.min_period_ratio.is_infinite()
         {
@@ -171,6 +198,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Supervisor<K, I, M> {
             fault: None,
             f_pos: vec![0.0; m],
             f_neg: vec![0.0; m],
+            over_time: vec![0.0; m],
             last: vec![0.0; n],
         }
     }
@@ -253,7 +281,12 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Supervisor<K, I, M> {
         for i in 0..m {
             let f = out.force[i];
             if f.abs() > self.limits.contact_force_fault {
-                return self.latch(state, Fault::ContactForce { axis: i, force: f }, input, out);
+                state.over_time[i] += dt;
+                if state.over_time[i] >= self.limits.contact_force_fault_time {
+                    return self.latch(state, Fault::ContactForce { axis: i, force: f }, input, out);
+                }
+            } else {
+                state.over_time[i] = 0.0;
             }
             let v = out.xd[i];
             if !out.mode[i].is_force() && v.abs() > self.limits.free_speed_fault {

@@ -151,3 +151,44 @@ fn bad_input_latches_and_the_safe_torque_is_finite() {
     assert!(matches!(r, Err(Fault::Tick(_))));
     assert!(out.torque[0].is_finite() && out.torque[0].abs() <= 10.0);
 }
+
+#[test]
+fn contact_force_fault_waits_for_its_time() {
+    // 3 ticks above the cap latch; 2 ticks above, then one below, do not.
+    let sup = supervisor(SafetyLimits {
+        contact_force_fault: 8.0,
+        contact_force_fault_time: 3.0 * DT - 1e-12,
+        ..SafetyLimits::default()
+    });
+    let mut st = sup.new_state();
+    let mut out = sup.controller().new_output();
+    for f in [9.0, 9.0, 1.0, 9.0, 9.0] {
+        sup.step(&mut st, &input(&[0.0], &[0.0], &[f], DT), &mut out)
+            .unwrap();
+    }
+    let r = sup.step(&mut st, &input(&[0.0], &[0.0], &[9.5], DT), &mut out);
+    assert_eq!(
+        r,
+        Err(Fault::ContactForce {
+            axis: 0,
+            force: 9.5
+        })
+    );
+    // A negative or infinite time is refused.
+    for t in [-1.0, f64::INFINITY, f64::NAN] {
+        let umc = sup.controller();
+        let limits = SafetyLimits {
+            contact_force_fault_time: t,
+            ..SafetyLimits::default()
+        };
+        let p = umc.params().clone();
+        let u = Umc::with_model(
+            JointSpace { dof: 1 },
+            ConstantInertia::diagonal(&[0.25]),
+            Pendulum,
+            p,
+        )
+        .unwrap();
+        assert!(Supervisor::new(u, limits).is_err(), "{t}");
+    }
+}

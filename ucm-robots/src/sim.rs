@@ -223,6 +223,12 @@ impl Supervision {
     }
 }
 
+/// How long the contact force of a simulated scenario must stay above its cap before the
+/// supervisor latches a `contact_force` fault, s: 5 ms (25 ticks), `SafetyLimits::contact_force_fault_time`.
+/// An impact on a 1 MN/m surface exceeds the cap for about half a period of the contact's
+/// resonance (1.2 ms), a force loop that pushes too hard for good (docs/robustness.md).
+pub const DEFAULT_CONTACT_FORCE_FAULT_TIME: f64 = 5e-3;
+
 /// Default supervisor limits of the simulated scenarios, from the largest force reference
 /// `f_max` (N) and the fastest reference speed `v_max` (m/s) of the run: contact-force fault at
 /// `10 f_max` (and at least 20 N), free-motion speed fault at `10 v_max` (and at least 1 m/s),
@@ -233,6 +239,7 @@ impl Supervision {
 pub fn default_safety_limits(f_max: f64, v_max: f64) -> SafetyLimits {
     SafetyLimits {
         contact_force_fault: (10.0 * f_max).max(20.0),
+        contact_force_fault_time: DEFAULT_CONTACT_FORCE_FAULT_TIME,
         free_speed_fault: (10.0 * v_max).max(1.0),
         ..SafetyLimits::default()
     }
