@@ -206,6 +206,7 @@ pub struct UmcState<K: Kinematics, I: NominalInertia, M: TorqueModel> {
     x_lp: Vec<f64>,
     f_lp: Vec<f64>,
     fx_avg: Vec<f64>,
+    ff_avg: Vec<f64>,
     xx_avg: Vec<f64>,
     k_hat: Vec<f64>,
     xd_lp: Vec<f64>,
@@ -242,6 +243,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> UmcState<K, I, M> {
             &mut self.u_prev,
             &mut self.known_prev,
             &mut self.fx_avg,
+            &mut self.ff_avg,
             &mut self.xx_avg,
             &mut self.c_hat,
             &mut self.c_snap,
@@ -428,6 +430,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             x_lp: vec![0.0; m],
             f_lp: vec![0.0; m],
             fx_avg: vec![0.0; m],
+            ff_avg: vec![0.0; m],
             xx_avg: vec![0.0; m],
             // 0: the first tick sets the estimate with no data (`K_en`).
             k_hat: vec![0.0; m],
@@ -527,6 +530,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                             st.x_lp[i],
                             st.f_lp[i],
                             st.fx_avg[i],
+                            st.ff_avg[i],
                             st.xx_avg[i],
                             st.k_hat[i],
                             st.xd_lp[i],
@@ -538,6 +542,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                                 &mut st.x_lp,
                                 &mut st.f_lp,
                                 &mut st.fx_avg,
+                                &mut st.ff_avg,
                                 &mut st.xx_avg,
                                 &mut st.k_hat,
                                 &mut st.xd_lp,
@@ -996,7 +1001,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             st.xd_diff[i] = xd_d;
             let k_en = sp.nominal[i];
             if st.k_hat[i] < k_en {
-                st.k_hat[i] = stiffness_estimate(sp, k_en, 0.0, 0.0);
+                st.k_hat[i] = k_en;
             }
             // The position along the axis as the integral of ẋ (only its changes matter;
             // this works in any task tangent space).
@@ -1012,9 +1017,16 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             };
             if advance && pressing {
                 st.fx_avg[i] = ae * st.fx_avg[i] + (1.0 - ae) * ft * xt;
+                st.ff_avg[i] = ae * st.ff_avg[i] + (1.0 - ae) * ft * ft;
                 st.xx_avg[i] = ae * st.xx_avg[i] + (1.0 - ae) * xt * xt;
                 if st.xx_avg[i] > STIFFNESS_MIN_EXCITATION {
-                    st.k_hat[i] = stiffness_estimate(sp, k_en, st.fx_avg[i], st.xx_avg[i]);
+                    st.k_hat[i] = stiffness_estimate(
+                        sp,
+                        k_en,
+                        st.fx_avg[i],
+                        st.xx_avg[i],
+                        st.ff_avg[i],
+                    );
                 }
             }
             let hp = xd_d - st.xd_lp[i];
@@ -1211,11 +1223,29 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
 }
 
 /// The stiffness estimate of [`crate::StiffnessScheduling`] from the averaged products
-/// `fx = LPF(F̃ x̃)` and `xx = LPF(x̃²)`: the regression `fx / xx` clamped to
-/// `[K_en, max_ratio K_en]`, or `K_en` without data (`xx = 0`).
-fn stiffness_estimate(sp: &crate::StiffnessScheduling, k_en: f64, fx: f64, xx: f64) -> f64 {
-    if xx > 0.0 {
-        (fx / xx).clamp(k_en, k_en * sp.max_ratio)
+/// `fx = LPF(F̃ x̃)`, `xx = LPF(x̃²)` and `ff = LPF(F̃²)` by its
+/// [`crate::StiffnessRegression`], clamped to `[K_en, max_ratio K_en]` (`K_en` where the
+/// regression divides by zero or is not positive).
+fn stiffness_estimate(
+    sp: &crate::StiffnessScheduling,
+    k_en: f64,
+    fx: f64,
+    xx: f64,
+    ff: f64,
+) -> f64 {
+    let k = match sp.regression {
+        crate::StiffnessRegression::ForceOnPosition => fx / xx,
+        crate::StiffnessRegression::PositionOnForce => ff / fx,
+        crate::StiffnessRegression::Geometric => {
+            if fx > 0.0 {
+                libm::sqrt(ff / xx)
+            } else {
+                0.0
+            }
+        }
+    };
+    if k.is_finite() {
+        k.clamp(k_en, k_en * sp.max_ratio)
     } else {
         k_en
     }

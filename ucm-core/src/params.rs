@@ -169,9 +169,26 @@ pub struct StiffnessScheduling {
     /// (`INFINITY`: unfiltered). A velocity estimate filtered at 2000 rad/s lags 0.5 ms,
     /// 30 ° at the 1 140 rad/s resonance of a 200 kN/m contact on the pantograph.
     pub damping_velocity_bandwidth: Option<f64>,
+    /// The regression of the estimate. Default [`StiffnessRegression::ForceOnPosition`].
+    pub regression: StiffnessRegression,
     /// Scale of the virtual damping, 1 (dimensionless): `D_v = s D_en (K̂_e / K_en − 1)`.
     /// Default 1.
     pub damping_scale: f64,
+}
+
+/// Which regression the contact-stiffness estimate of [`StiffnessScheduling`] uses, on the
+/// high-passed task position `x̃` and contact force `F̃` (averages `LPF(·)` at the estimate's
+/// bandwidth).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StiffnessRegression {
+    /// `K̂_e = LPF(F̃ x̃) / LPF(x̃²)`: force on position. Biased low when `x̃` is mostly noise
+    /// (encoder quantization against a contact that deforms less than a count).
+    ForceOnPosition,
+    /// `K̂_e = LPF(F̃²) / LPF(F̃ x̃)`: position on force. Biased high by the force noise instead
+    /// (the safe side: a lower loop gain, more damping).
+    PositionOnForce,
+    /// The geometric mean of the two, `√(LPF(F̃²) / LPF(x̃²))` with the sign of `LPF(F̃ x̃)`.
+    Geometric,
 }
 
 /// Online correction of the reaction force observer's Coulomb friction model (issue 12,
@@ -327,6 +344,7 @@ impl UmcParams {
                 damping_highpass: 50.0,
                 max_ratio: 1000.0,
                 damping_velocity_bandwidth: None,
+                regression: StiffnessRegression::ForceOnPosition,
                 damping_scale: 1.0,
             },
             rfob_friction: FrictionAdaptation {

@@ -2,14 +2,20 @@
 //! the stiffness estimate from an exact spring, and the virtual damping on the encoder
 //! difference.
 
-use ucm_core::{ConstantInertia, JointSpace, TickInput, TickOutput, Umc, UmcParams, UmcState};
+use ucm_core::{
+    ConstantInertia, JointSpace, StiffnessRegression, TickInput, TickOutput, Umc, UmcParams,
+    UmcState,
+};
 
 const DT: f64 = 200e-6;
 /// The spring the force reading comes from, N/m, and `K_en`.
 const K_E: f64 = 50_000.0;
 const K_EN: f64 = 5000.0;
 
-fn umc(damping_velocity_bandwidth: Option<f64>) -> Umc<JointSpace, ConstantInertia> {
+fn umc(
+    damping_velocity_bandwidth: Option<f64>,
+    regression: StiffnessRegression,
+) -> Umc<JointSpace, ConstantInertia> {
     let mut p = UmcParams::new(1, 1);
     p.torque_limit = vec![10.0];
     p.soft_start_speed = vec![f64::INFINITY];
@@ -17,6 +23,7 @@ fn umc(damping_velocity_bandwidth: Option<f64>) -> Umc<JointSpace, ConstantInert
     p.stiffness.nominal = vec![K_EN];
     p.stiffness.damping_velocity_bandwidth = damping_velocity_bandwidth;
     p.stiffness.damping_scale = 3.0;
+    p.stiffness.regression = regression;
     Umc::new(JointSpace { dof: 1 }, ConstantInertia::diagonal(&[0.25]), p).unwrap()
 }
 
@@ -68,9 +75,26 @@ fn press(
 #[test]
 fn stiffness_estimate_and_virtual_damping_on_the_encoder_difference() {
     let (rho, d_en, scale) = (0.06, 17.0, 3.0);
+    // The three regressions agree on an exact, noise-free spring: F̃ = K_e x̃ gives
+    // ⟨F̃x̃⟩/⟨x̃²⟩ = ⟨F̃²⟩/⟨F̃x̃⟩ = √(⟨F̃²⟩/⟨x̃²⟩) = K_e (up to the start transient of the
+    // high-pass of F).
+    for reg in [
+        StiffnessRegression::PositionOnForce,
+        StiffnessRegression::Geometric,
+    ] {
+        let c = umc(None, reg);
+        let mut st = c.new_state();
+        let mut out = c.new_output();
+        press(&c, &mut st, &mut out);
+        let ratio = out.alpha[0] / (rho * d_en);
+        assert!(
+            (ratio - K_E / K_EN).abs() < 0.02 * K_E / K_EN,
+            "{reg:?}: K̂_e/K_en = {ratio}"
+        );
+    }
     let mut sigma = [0.0; 2];
     for (run, delta) in [0.0, 1e-6].into_iter().enumerate() {
-        let c = umc(Some(f64::INFINITY));
+        let c = umc(Some(f64::INFINITY), StiffnessRegression::ForceOnPosition);
         let mut st = c.new_state();
         let mut out = c.new_output();
         let q = press(&c, &mut st, &mut out);
@@ -101,7 +125,7 @@ fn stiffness_estimate_and_virtual_damping_on_the_encoder_difference() {
     // the position terms: σ differs only by what the saturated η and ρF give, i.e. not at all.
     let mut sig = [0.0; 2];
     for (run, delta) in [0.0, 1e-6].into_iter().enumerate() {
-        let c = umc(None);
+        let c = umc(None, StiffnessRegression::ForceOnPosition);
         let mut st = c.new_state();
         let mut out = c.new_output();
         let q = press(&c, &mut st, &mut out);

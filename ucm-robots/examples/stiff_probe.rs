@@ -5,7 +5,7 @@
 //! `KE=200000 SRC=sensor cargo run --release -p ucm-robots --example stiff_probe -- exp1`
 //! Variables: `KE` (N/m), `SRC` (sensor|rfob|ideal), `SBW` (sensor filter, rad/s), `VB`
 //! (velocity bandwidth, rad/s), `EB`, `HP`, `MR`, `DVB`, `DS` (estimate bandwidth, damping
-//! high-pass, max ratio, damping-velocity bandwidth, damping scale), `FT` (contact-force fault time, s), `NOSCHED=1`, `NOSUP=1`, `EXACTV=1`, `WIN=1` (print the windows).
+//! high-pass, max ratio, damping-velocity bandwidth, damping scale), `FT` (contact-force fault time, s), `REG` (fwd|rev|geo), `NOSCHED=1`, `NOSUP=1`, `EXACTV=1`, `WIN=1` (print the windows).
 use ucm_robots::record::columns as col;
 use ucm_robots::sim::Supervision;
 use ucm_robots::scenario::{
@@ -59,6 +59,13 @@ fn main() {
     }
     if let Some(v) = env("DS") {
         p.stiffness.damping_scale = v;
+    }
+    if let Ok(v) = std::env::var("REG") {
+        p.stiffness.regression = match v.as_str() {
+            "rev" => ucm_core::StiffnessRegression::PositionOnForce,
+            "geo" => ucm_core::StiffnessRegression::Geometric,
+            _ => ucm_core::StiffnessRegression::ForceOnPosition,
+        };
     }
     if std::env::var("NOSCHED").is_ok() {
         p.stiffness.enabled = false;
