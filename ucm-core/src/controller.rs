@@ -1028,6 +1028,10 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                         st.ff_avg[i],
                     );
                 }
+            } else if advance && out.mode[i].is_force() && sp.release_bandwidth > 0.0 {
+                // Contact lost in force mode: back towards K_en.
+                let ar = libm::exp(-sp.release_bandwidth * dt);
+                st.k_hat[i] = k_en + ar * (st.k_hat[i] - k_en);
             }
             let hp = xd_d - st.xd_lp[i];
             st.xd_lp[i] = ah * st.xd_lp[i] + (1.0 - ah) * xd_d;

@@ -169,6 +169,12 @@ pub struct StiffnessScheduling {
     /// (`INFINITY`: unfiltered). A velocity estimate filtered at 2000 rad/s lags 0.5 ms,
     /// 30 ° at the 1 140 rad/s resonance of a 200 kN/m contact on the pantograph.
     pub damping_velocity_bandwidth: Option<f64>,
+    /// How fast the estimate returns to `K_en` while a force-mode axis does not press (its force
+    /// below a quarter of the reference: contact lost), rad/s: `K̂_e − K_en` decays as
+    /// `e^{−ω t}`. A stiff estimate held after the contact is lost would leave the loop gain
+    /// `K_en / K̂_e` times too small to find the surface again. Bounces shorter than `1/ω`
+    /// keep the estimate. Default 0 (held).
+    pub release_bandwidth: f64,
     /// The regression of the estimate. Default [`StiffnessRegression::ForceOnPosition`].
     pub regression: StiffnessRegression,
     /// Scale of the virtual damping, 1 (dimensionless): `D_v = s D_en (K̂_e / K_en − 1)`.
@@ -345,6 +351,7 @@ impl UmcParams {
                 max_ratio: 1000.0,
                 damping_velocity_bandwidth: None,
                 regression: StiffnessRegression::ForceOnPosition,
+                release_bandwidth: 0.0,
                 damping_scale: 1.0,
             },
             rfob_friction: FrictionAdaptation {
@@ -505,6 +512,17 @@ impl UmcParams {
             positive_or_inf("stiffness.damping_velocity_bandwidth", 0, w)?;
         }
         nonnegative("stiffness.damping_scale", 0, self.stiffness.damping_scale)?;
+        nonnegative(
+            "stiffness.release_bandwidth",
+            0,
+            self.stiffness.release_bandwidth,
+        )?;
+        stable(
+            "stiffness.release_bandwidth",
+            0,
+            self.stiffness.release_bandwidth * self.dt,
+            1.0,
+        )?;
         if self.stiffness.max_ratio < 1.0 {
             return Err(ParamError::OutOfRange {
                 field: "stiffness.max_ratio",

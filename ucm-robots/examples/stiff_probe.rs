@@ -5,7 +5,9 @@
 //! `KE=200000 SRC=sensor cargo run --release -p ucm-robots --example stiff_probe -- exp1`
 //! Variables: `KE` (N/m), `SRC` (sensor|rfob|ideal), `SBW` (sensor filter, rad/s), `VB`
 //! (velocity bandwidth, rad/s), `EB`, `HP`, `MR`, `DVB`, `DS` (estimate bandwidth, damping
-//! high-pass, max ratio, damping-velocity bandwidth, damping scale), `FT` (contact-force fault time, s), `REG` (fwd|rev|geo), `NOSCHED=1`, `NOSUP=1`, `EXACTV=1`, `WIN=1` (print the windows).
+//! high-pass, max ratio, damping-velocity bandwidth, damping scale), `FT` (contact-force fault time, s), `REG` (fwd|rev|geo), `RB` (release bandwidth),
+//! `DELAY` (ticks), `GAMMA`, `BETA` (RFOB friction rate, inertia fraction), `IS`, `FS` (inertia,
+//! friction scale), `SEED`, `NOSCHED=1`, `NOSUP=1`, `EXACTV=1`, `WIN=1` (print the windows).
 use ucm_robots::record::columns as col;
 use ucm_robots::sim::Supervision;
 use ucm_robots::scenario::{
@@ -41,6 +43,9 @@ fn main() {
     if let Some(v) = env("VB") {
         opts.velocity_bandwidth = v;
     }
+    if let Some(v) = env("SEED") {
+        opts.seed = v as u64;
+    }
     if let Some(v) = env("DUR") {
         opts.duration = Some(v);
     }
@@ -56,6 +61,24 @@ fn main() {
     }
     if let Some(v) = env("DVB") {
         p.stiffness.damping_velocity_bandwidth = Some(v);
+    }
+    if let Some(v) = env("DELAY") {
+        opts.delay_ticks = v as usize;
+    }
+    if let Some(v) = env("GAMMA") {
+        p.rfob_friction.rate = v;
+    }
+    if let Some(v) = env("BETA") {
+        p.rfob_inertia_fraction = v;
+    }
+    if let Some(v) = env("IS") {
+        opts.inertia_scale = v;
+    }
+    if let Some(v) = env("FS") {
+        opts.friction_scale = v;
+    }
+    if let Some(v) = env("RB") {
+        p.stiffness.release_bandwidth = v;
     }
     if let Some(v) = env("DS") {
         p.stiffness.damping_scale = v;

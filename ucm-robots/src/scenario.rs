@@ -328,8 +328,8 @@ impl Scenario {
 /// Table 1 with the deviations of the module docs (before the per-run torque limit and force
 /// source): `ρ = (0.02, 0.06)` with `D_en = (50, 17)`, `C = (150, 150)`, `K = (500, 500)`,
 /// `g_d = g_σ = 500 rad/s`, the contact-stiffness scheduling (geometric-mean regression, virtual
-/// damping on the encoder difference at 3 ×; docs/robustness.md) and the RFOB friction
-/// adaptation.
+/// damping on the encoder difference at 3 ×, release at 30 rad/s; docs/robustness.md) and the
+/// RFOB friction adaptation.
 pub fn tuned_params() -> UmcParams {
     let mut p = UmcParams::paper_table1();
     p.rho = vec![0.02, 0.06];
@@ -345,6 +345,7 @@ pub fn tuned_params() -> UmcParams {
     p.stiffness.regression = ucm_core::StiffnessRegression::Geometric;
     p.stiffness.damping_velocity_bandwidth = Some(f64::INFINITY);
     p.stiffness.damping_scale = 3.0;
+    p.stiffness.release_bandwidth = 30.0;
     p.rfob_friction.enabled = true;
     p
 }
