@@ -328,7 +328,7 @@ impl Scenario {
 /// Table 1 with the deviations of the module docs (before the per-run torque limit and force
 /// source): `ρ = (0.02, 0.06)` with `D_en = (50, 17)`, `C = (150, 150)`, `K = (500, 500)`,
 /// `g_d = g_σ = 500 rad/s`, the contact-stiffness scheduling (geometric-mean regression, virtual
-/// damping on the encoder difference at 3 ×, release at 30 rad/s; docs/robustness.md) and the
+/// damping on the encoder difference at 2.5 ×, release at 30 rad/s; docs/robustness.md) and the
 /// RFOB friction adaptation.
 pub fn tuned_params() -> UmcParams {
     let mut p = UmcParams::paper_table1();
@@ -340,11 +340,11 @@ pub fn tuned_params() -> UmcParams {
     p.sigma_bandwidth = vec![500.0, 500.0];
     p.stiffness.enabled = true;
     // The geometric-mean stiffness regression and the virtual damping on the encoder
-    // difference, 3 × D_en (K̂_e/K_en − 1): docs/robustness.md, "Stiff contact without being
+    // difference, 2.5 × D_en (K̂_e/K_en − 1): docs/robustness.md, "Stiff contact without being
     // told".
     p.stiffness.regression = ucm_core::StiffnessRegression::Geometric;
     p.stiffness.damping_velocity_bandwidth = Some(f64::INFINITY);
-    p.stiffness.damping_scale = 3.0;
+    p.stiffness.damping_scale = 2.5;
     p.stiffness.release_bandwidth = 30.0;
     p.rfob_friction.enabled = true;
     p
