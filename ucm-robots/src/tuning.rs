@@ -78,11 +78,18 @@ pub fn stiffness_factor(nominal_stiffness: f64) -> f64 {
 /// Applies the stiffness rule of the module docs to `params` (tuned at
 /// [`TUNED_STIFFNESS`]) for an environment of nominal stiffness `nominal_stiffness` N/m:
 /// `K_i ← K_i · stiffness_factor(K_en)` on every task axis, which keeps
-/// $\omega_f = \sqrt{K K_{en} / D_{en}}$ constant. `ρ` and `D_en` are unchanged.
+/// $\omega_f = \sqrt{K K_{en} / D_{en}}$ constant. `ρ` and `D_en` are unchanged. The
+/// contact-stiffness scheduling's `K_en` (`stiffness.nominal`) is raised to `K_en`, so that it
+/// acts only on contacts stiffer than the one the gains are now tuned for.
 pub fn apply_stiffness_rule(params: &mut UmcParams, nominal_stiffness: f64) {
     let f = stiffness_factor(nominal_stiffness);
     for k in &mut params.k {
         *k *= f;
+    }
+    // The gains are now tuned for `K_en`: the contact-stiffness scheduling acts only above it
+    // (without this it divided the already reduced gain again: 50 kN/m told 0.116).
+    for n in &mut params.stiffness.nominal {
+        *n = n.max(nominal_stiffness);
     }
 }
 

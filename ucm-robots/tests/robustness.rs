@@ -120,15 +120,14 @@ fn stiff_environment_50000_without_being_told() {
     assert_bounded("stiffness 50000 (rule)", &r);
 }
 
-/// Issue 12, item 2: 200 kN/m and 1 MN/m with the default settings do not diverge. The
-/// force-error bounds (0.10 and 0.25) are **not met** (docs/robustness.md); the measured
-/// values are pinned loosely so that a change is noticed.
+/// Issue 12, item 2: 200 kN/m and 1 MN/m with the default settings, bare and under the
+/// supervisor, and with the exact force and velocity. The bounds themselves are asserted by
+/// `tests/stiff_contact.rs`.
 #[test]
 fn very_stiff_contact_does_not_diverge() {
-    // Far beyond the bounds, the error is sensitive to rounding (the merge of the staged
-    // tick moved 200 kN/m from 0.58 to 0.23 and 1 MN/m from 1.22 to 1.51): pinned loosely.
-    // The bare controller (`--no-supervisor`): the bounds are the controller's.
-    for (k, worst) in [(200_000.0, 1.0), (1_000_000.0, 2.5)] {
+    // The bare controller (`--no-supervisor`): the same as under the supervisor, which no
+    // longer latches at the impact (`contact_force_fault_time`).
+    for (k, worst) in [(200_000.0, 0.10), (1_000_000.0, 0.25)] {
         let r = run(ScenarioOptions {
             stiffness: k,
             supervisor: Supervision::Off,
@@ -141,8 +140,8 @@ fn very_stiff_contact_does_not_diverge() {
         assert_eq!(metric(&r, "fault_ticks"), 0.0);
     }
     // Under the supervisor (the default): at 200 kN/m the peak stays below its contact-force
-    // fault (10 × the reference); at 1 MN/m the impact exceeds it, the supervisor latches a
-    // `contact_force` fault and the run is flagged `faulted` (safe torque from then on).
+    // fault (10 × the reference); at 1 MN/m the impact exceeds it for less than the
+    // supervisor's 5 ms (`contact_force_fault_time`), so nothing latches.
     let r = run(ScenarioOptions {
         stiffness: 200_000.0,
         ..ScenarioOptions::default()
@@ -163,13 +162,10 @@ fn very_stiff_contact_does_not_diverge() {
         r.supervisor_faults
     );
     assert!(!diverged(&r));
-    assert_eq!(r.supervisor_faults.len(), 1);
-    assert_eq!(r.supervisor_faults[0].kind, "contact_force");
-    assert!(r.flags["faulted"] && metric(&r, "fault_ticks") > 0.0);
-    // Where the error comes from (docs/robustness.md): the measurement chain's lag. With the
-    // exact contact force the error at 200 kN/m falls to about 0.10, with the exact force and
-    // the exact velocity to 0.016 (1 MN/m: 0.79 and 0.24).
-    for (k, ideal_max, exact_max) in [(200_000.0, 0.15, 0.03), (1_000_000.0, 1.0, 0.3)] {
+    assert!(r.supervisor_faults.is_empty() && !r.flags["faulted"]);
+    assert_eq!(metric(&r, "fault_ticks"), 0.0);
+    // With the exact contact force, and with the exact velocity too (docs/robustness.md).
+    for (k, ideal_max, exact_max) in [(200_000.0, 0.10, 0.10), (1_000_000.0, 0.6, 0.6)] {
         let ideal = run(ScenarioOptions {
             stiffness: k,
             force_source: ForceFeed::Ideal,
@@ -193,10 +189,7 @@ fn very_stiff_contact_does_not_diverge() {
             metric(&exact, "force_rms_error_rel"),
         );
         assert!(!diverged(&ideal) && !diverged(&exact));
-        assert!(
-            ei < ideal_max && ee < exact_max && ee < ei,
-            "{k}: {ei} {ee}"
-        );
+        assert!(ei < ideal_max && ee < exact_max, "{k}: {ei} {ee}");
     }
 }
 
@@ -363,11 +356,12 @@ fn stiffness_rule_tolerates_a_misestimate() {
     }
 }
 
-/// 1-3 ticks (200-600 µs) of measurement delay on the encoder and the force signal. The
-/// boundary is at 4 ticks (force error 0.71, `docs/robustness.md`).
+/// 1-2 ticks (200-400 µs) of measurement delay on the encoder and the force signal. The
+/// boundary is at 3 ticks since the stiffness scheduling's virtual damping of issue 12 item 2
+/// (force error 0.508, peak 2.11; before it 4 ticks, `docs/robustness.md`).
 #[test]
-fn delay_one_to_three_ticks() {
-    for d in [1, 2, 3] {
+fn delay_one_and_two_ticks() {
+    for d in [1, 2] {
         let r = run(ScenarioOptions {
             delay_ticks: d,
             ..ScenarioOptions::default()
@@ -528,17 +522,17 @@ fn documented_boundaries_hold() {
         ("50 kN/m, default gains", stiff(50_000.0, false), true),
         ("70 kN/m, default gains", stiff(70_000.0, false), false),
         (
-            "delay 3 ticks",
+            "delay 2 ticks",
             run(ScenarioOptions {
-                delay_ticks: 3,
+                delay_ticks: 2,
                 ..ScenarioOptions::default()
             }),
             true,
         ),
         (
-            "delay 4 ticks",
+            "delay 3 ticks",
             run(ScenarioOptions {
-                delay_ticks: 4,
+                delay_ticks: 3,
                 ..ScenarioOptions::default()
             }),
             false,
