@@ -88,8 +88,10 @@ pub fn apply_stiffness_rule(params: &mut UmcParams, nominal_stiffness: f64) {
     }
     // The gains are now tuned for `K_en`: the contact-stiffness scheduling acts only above it
     // (without this it divided the already reduced gain again: 50 kN/m told 0.116).
-    for n in &mut params.stiffness.nominal {
-        *n = n.max(nominal_stiffness);
+    if f < 1.0 {
+        for n in &mut params.stiffness.nominal {
+            *n = n.max(nominal_stiffness);
+        }
     }
 }
 
@@ -114,6 +116,7 @@ mod tests {
         let mut p = crate::scenario::tuned_params();
         apply_stiffness_rule(&mut p, 50_000.0);
         assert!(p.k.iter().all(|&k| (k - 50.0).abs() < 1e-9));
+        assert_eq!(p.stiffness.nominal, vec![50_000.0; 2]);
         assert_eq!(p.rho, crate::scenario::tuned_params().rho);
         for k_en in [500.0, 5000.0, f64::NAN, -1.0, f64::INFINITY] {
             let mut q = crate::scenario::tuned_params();

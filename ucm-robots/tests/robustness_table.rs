@@ -31,8 +31,8 @@ fn check(row: &str, column: Column, force: f64, peak: f64, diverged: bool) {
 
 #[test]
 fn umc_with_the_sensor_nominal_and_at_50_kn_per_m() {
-    check("nominal", Column::UmcSensor, 0.0109, 1.02, false);
-    check("stiffness 50 kN/m", Column::UmcSensor, 0.0601, 1.70, false);
+    check("nominal", Column::UmcSensor, 0.00801, 1.01, false);
+    check("stiffness 50 kN/m", Column::UmcSensor, 0.0113, 1.67, false);
 }
 
 #[test]
@@ -91,7 +91,7 @@ fn delay_column() {
     let c = cell("delay 1 tick", Column::Baseline(BaselineKind::Parallel));
     assert!(c.diverged, "{c:?}");
     check("delay 1 tick", Column::ParallelMargin, 0.0975, 1.51, false);
-    check("delay 2 ticks", Column::UmcSensor, 0.0178, 1.34, false);
+    check("delay 2 ticks", Column::UmcSensor, 0.0161, 1.33, false);
 }
 
 /// The delay of the table's rows is a validated option: a delay line the size of a typo is

@@ -408,7 +408,7 @@ fn fault_injection_is_reported() {
                 inertia_scale: 0.5,
                 ..base.clone()
             },
-            0.0106,
+            0.00677,
             1.036,
         ),
         (
@@ -417,8 +417,8 @@ fn fault_injection_is_reported() {
                 inertia_scale: 2.0,
                 ..base.clone()
             },
-            0.0149,
-            1.026,
+            0.0132,
+            1.038,
         ),
         (
             "K_e = 50 kN/m",
@@ -426,8 +426,8 @@ fn fault_injection_is_reported() {
                 stiffness: 50_000.0,
                 ..base.clone()
             },
-            0.0601,
-            1.702,
+            0.0113,
+            1.673,
         ),
         (
             "delay 1 tick",
@@ -435,8 +435,8 @@ fn fault_injection_is_reported() {
                 delay_ticks: 1,
                 ..base.clone()
             },
-            0.0130,
-            1.025,
+            0.00889,
+            1.021,
         ),
         (
             "jitter 20 %",
@@ -444,8 +444,8 @@ fn fault_injection_is_reported() {
                 jitter: 0.2,
                 ..base.clone()
             },
-            0.0111,
-            1.020,
+            0.00837,
+            1.022,
         ),
     ];
     for (name, opts, err, peak) in cases {
