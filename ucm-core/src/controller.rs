@@ -1020,13 +1020,8 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 st.ff_avg[i] = ae * st.ff_avg[i] + (1.0 - ae) * ft * ft;
                 st.xx_avg[i] = ae * st.xx_avg[i] + (1.0 - ae) * xt * xt;
                 if st.xx_avg[i] > STIFFNESS_MIN_EXCITATION {
-                    st.k_hat[i] = stiffness_estimate(
-                        sp,
-                        k_en,
-                        st.fx_avg[i],
-                        st.xx_avg[i],
-                        st.ff_avg[i],
-                    );
+                    st.k_hat[i] =
+                        stiffness_estimate(sp, k_en, st.fx_avg[i], st.xx_avg[i], st.ff_avg[i]);
                 }
             } else if advance && out.mode[i].is_force() && sp.release_bandwidth > 0.0 {
                 // Contact lost in force mode: back towards K_en.

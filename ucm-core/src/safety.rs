@@ -283,7 +283,12 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Supervisor<K, I, M> {
             if f.abs() > self.limits.contact_force_fault {
                 state.over_time[i] += dt;
                 if state.over_time[i] >= self.limits.contact_force_fault_time {
-                    return self.latch(state, Fault::ContactForce { axis: i, force: f }, input, out);
+                    return self.latch(
+                        state,
+                        Fault::ContactForce { axis: i, force: f },
+                        input,
+                        out,
+                    );
                 }
             } else {
                 state.over_time[i] = 0.0;

@@ -9,10 +9,8 @@
 //! `DELAY` (ticks), `GAMMA`, `BETA` (RFOB friction rate, inertia fraction), `IS`, `FS` (inertia,
 //! friction scale), `SEED`, `NOSCHED=1`, `NOSUP=1`, `EXACTV=1`, `WIN=1` (print the windows).
 use ucm_robots::record::columns as col;
+use ucm_robots::scenario::{ForceFeed, Scenario, ScenarioOptions, run_scenario, tuned_params};
 use ucm_robots::sim::Supervision;
-use ucm_robots::scenario::{
-    ForceFeed, Scenario, ScenarioOptions, run_scenario, tuned_params,
-};
 
 fn env(name: &str) -> Option<f64> {
     std::env::var(name).ok().map(|v| v.parse().expect("number"))
@@ -112,7 +110,9 @@ fn main() {
         g("free_rms_position_error_m"),
         g("fault_ticks"),
         r.flags.get("diverged").copied().unwrap_or(false),
-        r.supervisor_faults.first().map(|f| (f.time_s, f.detail.clone())),
+        r.supervisor_faults
+            .first()
+            .map(|f| (f.time_s, f.detail.clone())),
     );
     if std::env::var("WIN").is_ok() {
         let t = &r.time;
@@ -124,7 +124,12 @@ fn main() {
         for i in 0..t.len() {
             if t[i] >= w0 + 0.05 {
                 if n > 0 {
-                    println!("  [{:.2}] rms {:.3} N  ({} force ticks)", w0, (s / n as f64).sqrt(), n);
+                    println!(
+                        "  [{:.2}] rms {:.3} N  ({} force ticks)",
+                        w0,
+                        (s / n as f64).sqrt(),
+                        n
+                    );
                 }
                 w0 += 0.05;
                 s = 0.0;
