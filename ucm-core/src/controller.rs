@@ -207,9 +207,14 @@ pub struct UmcState<K: Kinematics, I: NominalInertia, M: TorqueModel> {
     x_lp: Vec<f64>,
     f_lp: Vec<f64>,
     fx_avg: Vec<f64>,
+    ff_avg: Vec<f64>,
     xx_avg: Vec<f64>,
     k_hat: Vec<f64>,
     xd_lp: Vec<f64>,
+    /// The joint positions last tick and the task velocity from their difference, low-passed
+    /// (`StiffnessScheduling::damping_velocity_bandwidth`).
+    q_last: Vec<f64>,
+    xd_diff: Vec<f64>,
     /// RFOB friction correction ([`crate::FrictionAdaptation`]): the learned Coulomb
     /// amplitude `ĉ` per joint (N·m, N), its value before this tick (restored after a
     /// numerical fault), the corrected estimate `T̂_e − ĉ φ`, and the time every task axis has
@@ -239,6 +244,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> UmcState<K, I, M> {
             &mut self.u_prev,
             &mut self.known_prev,
             &mut self.fx_avg,
+            &mut self.ff_avg,
             &mut self.xx_avg,
             &mut self.c_hat,
             &mut self.c_snap,
@@ -440,9 +446,13 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             x_lp: vec![0.0; m],
             f_lp: vec![0.0; m],
             fx_avg: vec![0.0; m],
+            ff_avg: vec![0.0; m],
             xx_avg: vec![0.0; m],
-            k_hat: self.params.stiffness.nominal.clone(),
+            // 0: the first tick sets the estimate with no data (`K_en`).
+            k_hat: vec![0.0; m],
             xd_lp: vec![0.0; m],
+            q_last: vec![0.0; n],
+            xd_diff: vec![0.0; m],
             c_hat: vec![0.0; n],
             c_hat_hold: vec![0.0; n],
             t_ext_corr: vec![0.0; n],
@@ -536,9 +546,11 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                             st.x_lp[i],
                             st.f_lp[i],
                             st.fx_avg[i],
+                            st.ff_avg[i],
                             st.xx_avg[i],
                             st.k_hat[i],
                             st.xd_lp[i],
+                            st.xd_diff[i],
                         ];
                         if !vals.iter().all(|v| v.is_finite()) {
                             for v in [
@@ -546,9 +558,11 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                                 &mut st.x_lp,
                                 &mut st.f_lp,
                                 &mut st.fx_avg,
+                                &mut st.ff_avg,
                                 &mut st.xx_avg,
                                 &mut st.k_hat,
                                 &mut st.xd_lp,
+                                &mut st.xd_diff,
                             ] {
                                 v[i] = 0.0;
                             }
@@ -932,11 +946,13 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         if p.null_space.posture.is_none() {
             st.posture.copy_from_slice(input.q);
         }
+        st.q_last.copy_from_slice(input.q);
         for i in 0..self.dims.task {
             st.x_int[i] = 0.0;
             st.x_lp[i] = 0.0;
             st.f_lp[i] = 0.0;
             st.xd_lp[i] = out.xd[i];
+            st.xd_diff[i] = out.xd[i];
             st.offset[i] = if p.soft_start_speed[i].is_finite() {
                 out.e[i]
             } else {
@@ -996,10 +1012,27 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         out: &mut TickOutput,
     ) {
         let p = &self.params;
-        let ae = libm::exp(-p.stiffness.estimate_bandwidth * dt);
-        let ah = libm::exp(-p.stiffness.damping_highpass * dt);
+        let sp = &p.stiffness;
+        let ae = libm::exp(-sp.estimate_bandwidth * dt);
+        let ah = libm::exp(-sp.damping_highpass * dt);
+        // The damping velocity: J (q_k − q_{k−1}) / Δt, low-passed (or the velocity input).
+        let av = match sp.damping_velocity_bandwidth {
+            Some(w) if w.is_finite() => libm::exp(-w * dt),
+            _ => 0.0,
+        };
         for i in 0..self.dims.task {
-            let k_en = p.stiffness.nominal[i];
+            let xd_d = match sp.damping_velocity_bandwidth {
+                Some(_) if advance => {
+                    let mut v = 0.0;
+                    for j in 0..self.dims.dof {
+                        v += st.jac[(i, j)] * (input.q[j] - st.q_last[j]);
+                    }
+                    av * st.xd_diff[i] + (1.0 - av) * v / dt
+                }
+                _ => out.xd[i],
+            };
+            st.xd_diff[i] = xd_d;
+            let k_en = sp.nominal[i];
             if st.k_hat[i] < k_en {
                 st.k_hat[i] = k_en;
             }
@@ -1017,20 +1050,26 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             };
             if advance && pressing {
                 st.fx_avg[i] = ae * st.fx_avg[i] + (1.0 - ae) * ft * xt;
+                st.ff_avg[i] = ae * st.ff_avg[i] + (1.0 - ae) * ft * ft;
                 st.xx_avg[i] = ae * st.xx_avg[i] + (1.0 - ae) * xt * xt;
                 if st.xx_avg[i] > STIFFNESS_MIN_EXCITATION {
                     st.k_hat[i] =
-                        (st.fx_avg[i] / st.xx_avg[i]).clamp(k_en, k_en * p.stiffness.max_ratio);
+                        stiffness_estimate(sp, k_en, st.fx_avg[i], st.xx_avg[i], st.ff_avg[i]);
                 }
+            } else if advance && out.mode[i].is_force() && sp.release_bandwidth > 0.0 {
+                // Contact lost in force mode: back towards K_en.
+                let ar = libm::exp(-sp.release_bandwidth * dt);
+                st.k_hat[i] = k_en + ar * (st.k_hat[i] - k_en);
             }
-            let hp = out.xd[i] - st.xd_lp[i];
-            st.xd_lp[i] = ah * st.xd_lp[i] + (1.0 - ah) * out.xd[i];
+            let hp = xd_d - st.xd_lp[i];
+            st.xd_lp[i] = ah * st.xd_lp[i] + (1.0 - ah) * xd_d;
             let inv_f = st.k_hat[i] / k_en;
             if out.mode[i].is_force() && inv_f > 1.0 {
                 out.alpha[i] *= inv_f;
-                out.sigma_x[i] += p.rho[i] * p.d_en[i] * (inv_f - 1.0) * hp;
+                out.sigma_x[i] += p.rho[i] * p.d_en[i] * sp.damping_scale * (inv_f - 1.0) * hp;
             }
         }
+        st.q_last.copy_from_slice(input.q);
     }
 
     /// [`TaskAlpha::PaperLiteral`]: (21)-(22) on σ^q per joint, with the configuration-space
@@ -1212,6 +1251,35 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         st.synced = true;
         copy(&mut out.t_dis_hat, &st.t_dis_hat);
         copy(&mut out.sigma_dis_hat, &st.sigma_dis_hat);
+    }
+}
+
+/// The stiffness estimate of [`crate::StiffnessScheduling`] from the averaged products
+/// `fx = LPF(F̃ x̃)`, `xx = LPF(x̃²)` and `ff = LPF(F̃²)` by its
+/// [`crate::StiffnessRegression`], clamped to `[K_en, max_ratio K_en]` (`K_en` where the
+/// regression divides by zero or is not positive).
+fn stiffness_estimate(
+    sp: &crate::StiffnessScheduling,
+    k_en: f64,
+    fx: f64,
+    xx: f64,
+    ff: f64,
+) -> f64 {
+    let k = match sp.regression {
+        crate::StiffnessRegression::ForceOnPosition => fx / xx,
+        crate::StiffnessRegression::PositionOnForce => ff / fx,
+        crate::StiffnessRegression::Geometric => {
+            if fx > 0.0 {
+                libm::sqrt(ff / xx)
+            } else {
+                0.0
+            }
+        }
+    };
+    if k.is_finite() {
+        k.clamp(k_en, k_en * sp.max_ratio)
+    } else {
+        k_en
     }
 }
 

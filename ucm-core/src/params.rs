@@ -163,6 +163,38 @@ pub struct StiffnessScheduling {
     pub damping_highpass: f64,
     /// Largest `K̂_e / K_en`. Default 1000.
     pub max_ratio: f64,
+    /// Bandwidth of the velocity the virtual damping acts on, rad/s: `None` (default) uses the
+    /// controller's velocity input `ẋ = J q̇`; `Some(ω)` the task-space difference of the joint
+    /// positions, `J (q_k − q_{k−1}) / Δt`, through a first-order low-pass of bandwidth `ω`
+    /// (`INFINITY`: unfiltered). A velocity estimate filtered at 2000 rad/s lags 0.5 ms,
+    /// 30 ° at the 1 140 rad/s resonance of a 200 kN/m contact on the pantograph.
+    pub damping_velocity_bandwidth: Option<f64>,
+    /// How fast the estimate returns to `K_en` while a force-mode axis does not press (its force
+    /// below a quarter of the reference: contact lost), rad/s: `K̂_e − K_en` decays as
+    /// `e^{−ω t}`. A stiff estimate held after the contact is lost would leave the loop gain
+    /// `K_en / K̂_e` times too small to find the surface again. Bounces shorter than `1/ω`
+    /// keep the estimate. Default 0 (held).
+    pub release_bandwidth: f64,
+    /// The regression of the estimate. Default [`StiffnessRegression::ForceOnPosition`].
+    pub regression: StiffnessRegression,
+    /// Scale of the virtual damping, 1 (dimensionless): `D_v = s D_en (K̂_e / K_en − 1)`.
+    /// Default 1.
+    pub damping_scale: f64,
+}
+
+/// Which regression the contact-stiffness estimate of [`StiffnessScheduling`] uses, on the
+/// high-passed task position `x̃` and contact force `F̃` (averages `LPF(·)` at the estimate's
+/// bandwidth).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StiffnessRegression {
+    /// `K̂_e = LPF(F̃ x̃) / LPF(x̃²)`: force on position. Biased low when `x̃` is mostly noise
+    /// (encoder quantization against a contact that deforms less than a count).
+    ForceOnPosition,
+    /// `K̂_e = LPF(F̃²) / LPF(F̃ x̃)`: position on force. Biased high by the force noise instead
+    /// (the safe side: a lower loop gain, more damping).
+    PositionOnForce,
+    /// The geometric mean of the two, `√(LPF(F̃²) / LPF(x̃²))` with the sign of `LPF(F̃ x̃)`.
+    Geometric,
 }
 
 /// Online correction of the reaction force observer's Coulomb friction model (issue 12,
@@ -317,6 +349,10 @@ impl UmcParams {
                 estimate_bandwidth: 100.0,
                 damping_highpass: 50.0,
                 max_ratio: 1000.0,
+                damping_velocity_bandwidth: None,
+                regression: StiffnessRegression::ForceOnPosition,
+                release_bandwidth: 0.0,
+                damping_scale: 1.0,
             },
             rfob_friction: FrictionAdaptation {
                 enabled: false,
@@ -472,6 +508,21 @@ impl UmcParams {
             1.0,
         )?;
         positive("stiffness.max_ratio", 0, self.stiffness.max_ratio)?;
+        if let Some(w) = self.stiffness.damping_velocity_bandwidth {
+            positive_or_inf("stiffness.damping_velocity_bandwidth", 0, w)?;
+        }
+        nonnegative("stiffness.damping_scale", 0, self.stiffness.damping_scale)?;
+        nonnegative(
+            "stiffness.release_bandwidth",
+            0,
+            self.stiffness.release_bandwidth,
+        )?;
+        stable(
+            "stiffness.release_bandwidth",
+            0,
+            self.stiffness.release_bandwidth * self.dt,
+            1.0,
+        )?;
         if self.stiffness.max_ratio < 1.0 {
             return Err(ParamError::OutOfRange {
                 field: "stiffness.max_ratio",
