@@ -53,6 +53,22 @@ impl<E: std::fmt::Display> From<E> for CliError {
     }
 }
 
+/// A number in an error message: Rust's shortest round-trip form where that is short
+/// (`0.5`, `1000`), scientific notation for very small or very large magnitudes, so that
+/// `--inertia-scale 1e-300` is echoed as `1e-300`, not as 300 zeros.
+pub struct Num(pub f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let a = self.0.abs();
+        if a != 0.0 && a.is_finite() && !(1e-4..1e15).contains(&a) {
+            write!(f, "{:e}", self.0)
+        } else {
+            write!(f, "{}", self.0)
+        }
+    }
+}
+
 /// A clap error message on one line: the lines before the usage, joined.
 fn one_line(msg: &str) -> String {
     msg.lines()
@@ -108,5 +124,21 @@ fn main() -> ExitCode {
             eprintln!("ucm: error: {line}");
             ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod num_tests {
+    use super::Num;
+
+    #[test]
+    fn numbers_in_errors_stay_short() {
+        assert_eq!(Num(0.5).to_string(), "0.5");
+        assert_eq!(Num(1000.0).to_string(), "1000");
+        assert_eq!(Num(0.0).to_string(), "0");
+        assert_eq!(Num(1e-300).to_string(), "1e-300");
+        assert_eq!(Num(-1e308).to_string(), "-1e308");
+        assert_eq!(Num(f64::NAN).to_string(), "NaN");
+        assert_eq!(Num(f64::INFINITY).to_string(), "inf");
     }
 }

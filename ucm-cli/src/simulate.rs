@@ -129,7 +129,10 @@ pub struct Args {
 
 fn finite(name: &str, v: Option<f64>) -> Result<Option<f64>, CliError> {
     match v {
-        Some(x) if !x.is_finite() => Err(CliError(format!("--{name} must be finite, got {x}"))),
+        Some(x) if !x.is_finite() => Err(CliError(format!(
+            "--{name} must be finite, got {}",
+            crate::Num(x)
+        ))),
         other => Ok(other),
     }
 }
@@ -160,7 +163,8 @@ fn pantograph(scenario: Scenario, a: &Args) -> Result<RunRecord, CliError> {
         use ucm_robots::scenario::{MAX_INERTIA_SCALE, MIN_INERTIA_SCALE};
         if !(MIN_INERTIA_SCALE..=MAX_INERTIA_SCALE).contains(&s) {
             return Err(CliError(format!(
-                "--inertia-scale must be in [{MIN_INERTIA_SCALE}, {MAX_INERTIA_SCALE}], got {s}"
+                "--inertia-scale must be in [{MIN_INERTIA_SCALE}, {MAX_INERTIA_SCALE}], got {}",
+                crate::Num(s),
             )));
         }
         o.inertia_scale = s;
@@ -168,7 +172,8 @@ fn pantograph(scenario: Scenario, a: &Args) -> Result<RunRecord, CliError> {
     if let Some(f) = finite("friction-scale", a.friction_scale)? {
         if !(0.0..=100.0).contains(&f) {
             return Err(CliError(format!(
-                "--friction-scale must be in [0, 100], got {f}"
+                "--friction-scale must be in [0, 100], got {}",
+                crate::Num(f),
             )));
         }
         o.friction_scale = f;
@@ -201,7 +206,8 @@ fn pantograph(scenario: Scenario, a: &Args) -> Result<RunRecord, CliError> {
         use ucm_robots::scenario::MAX_ENCODER_LINES;
         if !(1.0..=MAX_ENCODER_LINES).contains(&l) {
             return Err(CliError(format!(
-                "--encoder-lines must be in [1, {MAX_ENCODER_LINES:e}], got {l}"
+                "--encoder-lines must be in [1, {MAX_ENCODER_LINES:e}], got {}",
+                crate::Num(l),
             )));
         }
         o.encoder.lines_per_rev = l;
@@ -210,7 +216,8 @@ fn pantograph(scenario: Scenario, a: &Args) -> Result<RunRecord, CliError> {
         use ucm_robots::scenario::MAX_FT_NOISE;
         if !(0.0..=MAX_FT_NOISE).contains(&s) {
             return Err(CliError(format!(
-                "--ft-noise must be in [0, {MAX_FT_NOISE}] N, got {s}"
+                "--ft-noise must be in [0, {MAX_FT_NOISE}] N, got {}",
+                crate::Num(s),
             )));
         }
         o.sensor.noise_sigma = s;
@@ -229,7 +236,8 @@ fn pantograph(scenario: Scenario, a: &Args) -> Result<RunRecord, CliError> {
     if let Some(d) = finite("duration", a.duration)? {
         if !(d > 0.0 && d <= 600.0) {
             return Err(CliError(format!(
-                "--duration must be in (0, 600] s, got {d}"
+                "--duration must be in (0, 600] s, got {}",
+                crate::Num(d),
             )));
         }
         o.duration = Some(d);
@@ -329,7 +337,10 @@ fn arm(scenario: ArmScenario, a: &Args) -> Result<RunRecord, CliError> {
     }
     if let Some(s) = finite("ft-noise", a.ft_noise)? {
         if s < 0.0 {
-            return Err(CliError(format!("--ft-noise must be >= 0, got {s}")));
+            return Err(CliError(format!(
+                "--ft-noise must be >= 0, got {}",
+                crate::Num(s)
+            )));
         }
         o.sensor.noise_sigma = s;
     }

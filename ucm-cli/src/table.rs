@@ -140,7 +140,8 @@ pub fn table_scenario(a: &Args) -> Result<(ArmScenario, ArmOptions), CliError> {
     if let Some(scale) = a.inertia_scale {
         if !(scale.is_finite() && scale > 0.0) {
             return Err(CliError(format!(
-                "--inertia-scale must be finite and > 0, got {scale}"
+                "--inertia-scale must be finite and > 0, got {}",
+                crate::Num(scale),
             )));
         }
         o.inertia_scale = scale;
@@ -148,7 +149,8 @@ pub fn table_scenario(a: &Args) -> Result<(ArmScenario, ArmOptions), CliError> {
     if let Some(n) = a.ft_noise {
         if !(n.is_finite() && n >= 0.0) {
             return Err(CliError(format!(
-                "--ft-noise must be finite and >= 0 N, got {n}"
+                "--ft-noise must be finite and >= 0 N, got {}",
+                crate::Num(n),
             )));
         }
         o.sensor.noise_sigma = n;

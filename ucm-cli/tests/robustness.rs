@@ -263,6 +263,18 @@ fn simulate_rejects_out_of_range_values() {
     }
     // An initial position outside the workspace.
     rejects(&["simulate", "exp1", "--initial-offset", "1", "1"]);
+    // The value is echoed as the user wrote it, not as 300 digits.
+    for (flag, v) in [
+        ("--inertia-scale", "1e-300"),
+        ("--encoder-lines", "1e308"),
+        ("--ft-noise", "1e308"),
+    ] {
+        let err = rejects(&["simulate", "exp1", flag, v]);
+        assert!(
+            err.contains(&format!("got {v}")) && err.len() < 200,
+            "{err}"
+        );
+    }
 }
 
 /// Negative stiffness and damping are not physical environments: a pulling spring or a
