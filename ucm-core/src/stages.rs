@@ -490,16 +490,24 @@ fn y_diagonal(js: &[f64], d: &[f64], m: usize, n: usize, ys: &mut [f64]) {
     }
 }
 
+/// `out = Jᵀ` for the column-major `m × n` Jacobian `js` (`out` column-major `n × m`, so
+/// column r of `out` is row r of J): the start of [`y_cholesky`] and [`w_cholesky`].
+#[inline(always)]
+fn transpose_into(js: &[f64], m: usize, n: usize, out: &mut [f64]) {
+    let (js, out) = (&js[..m * n], &mut out[..m * n]);
+    for r in 0..m {
+        for c in 0..n {
+            out[r * n + c] = js[r + c * m];
+        }
+    }
+}
+
 /// $Y = A_n^{-1}J^T$ with the Cholesky factor `chol` of $A_n$: column r of Y is
 /// $A_n^{-1}$ (row r of J)ᵀ, written and solved in place (Y and J are column-major).
 #[inline(always)]
 fn y_cholesky(js: &[f64], chol: &DMatrix<f64>, m: usize, n: usize, ys: &mut [f64]) {
-    let (js, ys) = (&js[..m * n], &mut ys[..m * n]);
-    for r in 0..m {
-        for c in 0..n {
-            ys[r * n + c] = js[r + c * m];
-        }
-    }
+    let ys = &mut ys[..m * n];
+    transpose_into(js, m, n, ys);
     for col in ys.chunks_exact_mut(n) {
         cholesky_solve_in_place(chol, col);
     }
@@ -549,12 +557,8 @@ fn uses_w(inertia: &InertiaFactor, m: usize) -> bool {
 /// $W = L^{-1}J^T$: column r of W is $L^{-1}$ (row r of J)ᵀ, written and solved in place.
 #[inline(always)]
 fn w_cholesky(js: &[f64], chol: &DMatrix<f64>, m: usize, n: usize, ws: &mut [f64]) {
-    let (js, ws) = (&js[..m * n], &mut ws[..m * n]);
-    for r in 0..m {
-        for c in 0..n {
-            ws[r * n + c] = js[r + c * m];
-        }
-    }
+    let ws = &mut ws[..m * n];
+    transpose_into(js, m, n, ws);
     // The body of `cholesky_forward_in_place` with `n` the caller's literal (no dispatch).
     let l = chol.as_slice();
     for col in ws.chunks_exact_mut(n) {

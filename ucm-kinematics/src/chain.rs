@@ -114,6 +114,20 @@ pub struct SerialChain {
     pub(crate) path_links: Vec<(usize, Option<usize>, Frame)>,
 }
 
+/// Moves the linear rows of a 6-row Jacobian (column-major, linear then angular, each
+/// column's linear part the velocity of the base origin's image) to the point `p`:
+/// `v_p = v_0 + ω × p`.
+#[inline]
+pub(crate) fn shift_jacobian_to(j: &mut [f64], p: &Vector3<f64>) {
+    for col in j.chunks_exact_mut(6) {
+        let w = Vector3::new(col[3], col[4], col[5]);
+        let add = w.cross(p);
+        col[0] += add.x;
+        col[1] += add.y;
+        col[2] += add.z;
+    }
+}
+
 /// The transform of a one-DOF joint's motion at coordinate `q` about/along `axis`.
 pub(crate) fn joint_motion(kind: JointKind, axis: &Unit<Vector3<f64>>, q: f64) -> Frame {
     match kind {
@@ -459,13 +473,7 @@ impl SerialChain {
         let p_end = p + r * self.end_p;
         let r_end = r * self.end_r;
         if let Some(j) = jac {
-            for col in j.chunks_exact_mut(6) {
-                let w = Vector3::new(col[3], col[4], col[5]);
-                let add = w.cross(&p_end);
-                col[0] += add.x;
-                col[1] += add.y;
-                col[2] += add.z;
-            }
+            shift_jacobian_to(j, &p_end);
         }
         Frame::from_parts(
             Translation3::from(p_end),

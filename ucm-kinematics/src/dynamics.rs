@@ -874,13 +874,7 @@ impl Kinematics for Pose6Dynamics {
             .map_or((Matrix3::identity(), Vector3::zeros()), |s| (s.r, s.o));
         let p_end = p + r * self.chain.end_p;
         let r_end = r * self.chain.end_r;
-        for col in j.chunks_exact_mut(6) {
-            let w = Vector3::new(col[3], col[4], col[5]);
-            let add = w.cross(&p_end);
-            col[0] += add.x;
-            col[1] += add.y;
-            col[2] += add.z;
-        }
+        crate::chain::shift_jacobian_to(j, &p_end);
         let f = Frame::from_parts(
             nalgebra::Translation3::from(p_end),
             nalgebra::Rotation3::from_matrix_unchecked(r_end),
