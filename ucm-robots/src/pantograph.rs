@@ -347,7 +347,9 @@ impl PantographPlant {
     }
 
     /// The body Jacobians: for each of the five moving bodies (proximal 1, 2, distal 1, 2,
-    /// end mass), the CoM velocity Jacobian (m/rad) and angular velocity row (rad/rad).
+    /// end mass), the CoM velocity Jacobian (m/rad) and angular velocity row (rad/rad). The
+    /// straightforward formulation, kept as the reference of [`Self::dynamics_at`] (tests).
+    #[cfg(test)]
     fn bodies(&self, g: &Geometry) -> [(LinkData, Mat2, [f64; 2]); 5] {
         let p = &self.params;
         let prox = |i: usize| {
@@ -382,13 +384,9 @@ impl PantographPlant {
         [prox(0), prox(1), dist(0), dist(1), end]
     }
 
-    /// Joint-space inertia `M(q)` (kg·m²), including the reflected rotors.
-    pub fn mass_matrix(&self, q: [f64; 2]) -> Result<Mat2, AssemblyFault> {
-        let g = self.geometry(q)?;
-        Ok(self.mass_matrix_at(&g))
-    }
-
-    fn mass_matrix_at(&self, g: &Geometry) -> Mat2 {
+    /// Reference `M(q)`: the sum over [`Self::bodies`] as written in the module docs.
+    #[cfg(test)]
+    fn mass_matrix_reference(&self, g: &Geometry) -> Mat2 {
         let mut m = [[0.0; 2]; 2];
         for (link, jv, jw) in self.bodies(g) {
             for r in 0..2 {
@@ -404,25 +402,23 @@ impl PantographPlant {
         m
     }
 
-    /// Velocity-product (Coriolis and centrifugal) torque `h(q, q̇)`, N·m, exact (module docs).
-    fn bias_at(&self, s: &PlantState, g: &Geometry) -> [f64; 2] {
+    /// Reference `h(q, q̇)` over [`Self::bodies`] (module docs).
+    #[cfg(test)]
+    fn bias_reference(&self, s: &PlantState, g: &Geometry) -> [f64; 2] {
         let p = &self.params;
         let qd = s.qd;
         let thd = [0, 1].map(|i| g.theta_jac[i][0] * qd[0] + g.theta_jac[i][1] * qd[1]);
         let u = g.u;
         let n = u.map(rot90);
-        // Elbow accelerations at q̈ = 0.
         let ee0 = [0, 1].map(|i| {
             let c = g.cq[i];
             [-p.l1 * qd[i] * qd[i] * c[0], -p.l1 * qd[i] * qd[i] * c[1]]
         });
-        // u_i · P̈⁰ = u_i · Ë⁰_i − l2 θ̇_i².
         let umat = [[u[0][0], u[0][1]], [u[1][0], u[1][1]]];
         let rhs = [0, 1].map(|i| dot(u[i], ee0[i]) - p.l2 * thd[i] * thd[i]);
         let pdd0 = solve2(umat, rhs);
         let thdd0 = [0, 1].map(|i| dot(n[i], [pdd0[0] - ee0[i][0], pdd0[1] - ee0[i][1]]) / p.l2);
         let mut h = [0.0; 2];
-        // Proximal links: CoM acceleration at q̈ = 0 is centripetal, orthogonal to J_v.
         for i in 0..2 {
             let c = g.cq[i];
             let a0 = [
@@ -432,7 +428,6 @@ impl PantographPlant {
             let d = rot90(c);
             h[i] += p.proximal.mass * p.proximal.com * dot(d, a0);
         }
-        // Distal links.
         let bodies = self.bodies(g);
         for i in 0..2 {
             let a0 = [
@@ -445,6 +440,138 @@ impl PantographPlant {
                     + link.inertia * jw[r] * thdd0[i];
             }
         }
+        for r in 0..2 {
+            h[r] += p.end_mass * (g.jac[0][r] * pdd0[0] + g.jac[1][r] * pdd0[1]);
+        }
+        h
+    }
+
+    /// Reference gravity torque over [`Self::bodies`].
+    #[cfg(test)]
+    fn gravity_reference(&self, g: &Geometry) -> [f64; 2] {
+        let gr = self.params.gravity;
+        let mut t = [0.0; 2];
+        if gr == [0.0, 0.0] {
+            return t;
+        }
+        for (link, jv, _) in self.bodies(g) {
+            for (r, tr) in t.iter_mut().enumerate() {
+                *tr += link.mass * (jv[0][r] * gr[0] + jv[1][r] * gr[1]);
+            }
+        }
+        t
+    }
+
+    /// The non-zero body Jacobians at `g`: the proximal CoM directions and the distal links'
+    /// CoM Jacobians (the distal angular rows are `g.theta_jac`, the end mass's is `g.jac`).
+    fn body_jacobians(&self, g: &Geometry) -> BodyJacobians {
+        let p = &self.params;
+        let pc = p.proximal.com;
+        let dc = p.distal.com;
+        let prox = [0, 1].map(|i| [pc * -g.cq[i][1], pc * g.cq[i][0]]);
+        let dist = [0, 1].map(|i| {
+            let de = rot90(g.cq[i]);
+            let dn = [dc * -g.u[i][1], dc * g.u[i][0]];
+            let tj = g.theta_jac[i];
+            let mut jv = [
+                [dn[0] * tj[0], dn[0] * tj[1]],
+                [dn[1] * tj[0], dn[1] * tj[1]],
+            ];
+            // Column `i` has the own elbow's velocity `l1 perp(q_i)` too.
+            jv[0][i] = p.l1 * de[0] + jv[0][i];
+            jv[1][i] = p.l1 * de[1] + jv[1][i];
+            jv
+        });
+        BodyJacobians { prox, dist }
+    }
+
+    /// `M(q)` from the body Jacobians: the sum of the module docs over the five bodies and the
+    /// rotors, without the products with the structural zeros (the proximal links move with
+    /// their own joint only, the end mass has no rotational inertia).
+    fn mass_matrix_from(&self, g: &Geometry, b: &BodyJacobians) -> Mat2 {
+        let p = &self.params;
+        let (pm, pi) = (p.proximal.mass, p.proximal.inertia);
+        let (dm, di) = (p.distal.mass, p.distal.inertia);
+        let em = p.end_mass;
+        let prox = |i: usize| {
+            let v = b.prox[i];
+            pm * (v[0] * v[0] + v[1] * v[1]) + pi
+        };
+        // Body term `m (J_vᵀ J_v)_rc + I (J_ωᵀ J_ω)_rc` in the reference's evaluation order
+        // (`I ω_r ω_c` is rounded as `(I ω_r) ω_c`, so the off-diagonals are both computed).
+        let term = |m: f64, jv: &Mat2, inertia: f64, jw: [f64; 2], r: usize, c: usize| {
+            m * (jv[0][r] * jv[0][c] + jv[1][r] * jv[1][c]) + inertia * jw[r] * jw[c]
+        };
+        let end = |r: usize, c: usize| em * (g.jac[0][r] * g.jac[0][c] + g.jac[1][r] * g.jac[1][c]);
+        let mut m = [[0.0; 2]; 2];
+        for r in 0..2 {
+            for c in 0..2 {
+                let mut acc = if r == c { prox(r) } else { 0.0 };
+                acc += term(dm, &b.dist[0], di, g.theta_jac[0], r, c);
+                acc += term(dm, &b.dist[1], di, g.theta_jac[1], r, c);
+                acc += end(r, c);
+                m[r][c] = acc;
+            }
+        }
+        let jr = p.motor.reflected_inertia();
+        m[0][0] += jr;
+        m[1][1] += jr;
+        m
+    }
+
+    /// Joint-space inertia `M(q)` (kg·m²), including the reflected rotors.
+    pub fn mass_matrix(&self, q: [f64; 2]) -> Result<Mat2, AssemblyFault> {
+        let g = self.geometry(q)?;
+        Ok(self.mass_matrix_at(&g))
+    }
+
+    /// [`mass_matrix`](Self::mass_matrix) with the geometry at `q` already evaluated.
+    pub fn mass_matrix_at(&self, g: &Geometry) -> Mat2 {
+        self.mass_matrix_from(g, &self.body_jacobians(g))
+    }
+
+    /// Velocity-product (Coriolis and centrifugal) torque `h(q, q̇)`, N·m, exact (module docs).
+    fn bias_from(&self, s: &PlantState, g: &Geometry, b: &BodyJacobians) -> [f64; 2] {
+        let p = &self.params;
+        let qd = s.qd;
+        let (l1, l2) = (p.l1, p.l2);
+        let thd = [0, 1].map(|i| g.theta_jac[i][0] * qd[0] + g.theta_jac[i][1] * qd[1]);
+        let u = g.u;
+        // Elbow accelerations at q̈ = 0.
+        let ee0 = [0, 1].map(|i| {
+            let w = -l1 * qd[i] * qd[i];
+            [w * g.cq[i][0], w * g.cq[i][1]]
+        });
+        // u_i · P̈⁰ = u_i · Ë⁰_i − l2 θ̇_i².
+        let rhs = [0, 1].map(|i| dot(u[i], ee0[i]) - l2 * thd[i] * thd[i]);
+        let pdd0 = solve2(u, rhs);
+        // n_i = perp(u_i).
+        let thdd0 = [0, 1]
+            .map(|i| (-u[i][1] * (pdd0[0] - ee0[i][0]) + u[i][0] * (pdd0[1] - ee0[i][1])) / l2);
+        // Proximal links: CoM acceleration at q̈ = 0 is centripetal, orthogonal to J_v (the
+        // product is kept: it is zero only up to rounding).
+        let (pm, pc) = (p.proximal.mass, p.proximal.com);
+        let mut h = [0.0; 2];
+        for i in 0..2 {
+            let c = g.cq[i];
+            let w = -pc * qd[i] * qd[i];
+            let a0 = [w * c[0], w * c[1]];
+            h[i] += pm * pc * (-c[1] * a0[0] + c[0] * a0[1]);
+        }
+        // Distal links.
+        let (dm, dc, di) = (p.distal.mass, p.distal.com, p.distal.inertia);
+        for i in 0..2 {
+            let tt = thd[i] * thd[i];
+            let a0 = [
+                ee0[i][0] + dc * (thdd0[i] * -u[i][1] - tt * u[i][0]),
+                ee0[i][1] + dc * (thdd0[i] * u[i][0] - tt * u[i][1]),
+            ];
+            let jv = &b.dist[i];
+            let jw = g.theta_jac[i];
+            for r in 0..2 {
+                h[r] += dm * (jv[0][r] * a0[0] + jv[1][r] * a0[1]) + di * jw[r] * thdd0[i];
+            }
+        }
         // End mass.
         for r in 0..2 {
             h[r] += p.end_mass * (g.jac[0][r] * pdd0[0] + g.jac[1][r] * pdd0[1]);
@@ -455,20 +582,27 @@ impl PantographPlant {
     /// Coriolis and centrifugal torque `h(q, q̇)`, N·m.
     pub fn bias(&self, s: &PlantState) -> Result<[f64; 2], AssemblyFault> {
         let g = self.geometry(s.q)?;
-        Ok(self.bias_at(s, &g))
+        Ok(self.bias_from(s, &g, &self.body_jacobians(&g)))
     }
 
     /// Gravity torque `τ_g = Σ m_b J_{v,b}ᵀ g`, N·m (zero with the default horizontal plane).
-    fn gravity_at(&self, g: &Geometry) -> [f64; 2] {
-        let gr = self.params.gravity;
+    fn gravity_from(&self, g: &Geometry, b: &BodyJacobians) -> [f64; 2] {
+        let p = &self.params;
+        let gr = p.gravity;
         let mut t = [0.0; 2];
         if gr == [0.0, 0.0] {
             return t;
         }
-        for (link, jv, _) in self.bodies(g) {
+        for (i, ti) in t.iter_mut().enumerate() {
+            *ti += p.proximal.mass * (b.prox[i][0] * gr[0] + b.prox[i][1] * gr[1]);
+        }
+        for jv in &b.dist {
             for (r, tr) in t.iter_mut().enumerate() {
-                *tr += link.mass * (jv[0][r] * gr[0] + jv[1][r] * gr[1]);
+                *tr += p.distal.mass * (jv[0][r] * gr[0] + jv[1][r] * gr[1]);
             }
+        }
+        for (r, tr) in t.iter_mut().enumerate() {
+            *tr += p.end_mass * (g.jac[0][r] * gr[0] + g.jac[1][r] * gr[1]);
         }
         t
     }
@@ -493,7 +627,9 @@ impl PantographPlant {
         Ok(self.acceleration_at(s, &g, tau, f_env, friction))
     }
 
-    /// [`acceleration`](Self::acceleration) with the geometry at `s.q` already evaluated.
+    /// [`acceleration`](Self::acceleration) with the geometry at `s.q` already evaluated:
+    /// one evaluation of the body Jacobians for `M`, `h` and `τ_g`, then the 2 × 2 solve by
+    /// Cramer's rule.
     pub fn acceleration_at(
         &self,
         s: &PlantState,
@@ -502,9 +638,10 @@ impl PantographPlant {
         f_env: [f64; 2],
         friction: bool,
     ) -> [f64; 2] {
-        let m = self.mass_matrix_at(g);
-        let h = self.bias_at(s, g);
-        let tg = self.gravity_at(g);
+        let b = self.body_jacobians(g);
+        let m = self.mass_matrix_from(g, &b);
+        let h = self.bias_from(s, g, &b);
+        let tg = self.gravity_from(g, &b);
         let mut rhs = [0.0; 2];
         for i in 0..2 {
             let fr = if friction {
@@ -517,6 +654,14 @@ impl PantographPlant {
         }
         solve2(m, rhs)
     }
+}
+
+/// The body Jacobians of [`PantographPlant`] that are not structurally zero.
+struct BodyJacobians {
+    /// CoM velocity of proximal link `i` per unit `q̇_i`, m/rad.
+    prox: [Vec2; 2],
+    /// CoM velocity Jacobian of distal link `i`, m/rad.
+    dist: [Mat2; 2],
 }
 
 /// End-effector velocity `Ṗ = J q̇`, m/s.
@@ -550,6 +695,48 @@ mod tests {
                 assert!((fd - g.theta_jac[r][c]).abs() < 1e-6, "Θ[{r}][{c}]");
             }
         }
+    }
+
+    /// The fused evaluation (`body_jacobians` once for `M`, `h`, `τ_g`, structural zeros
+    /// skipped) against the straightforward sums over the five bodies: bitwise equal over
+    /// the workspace, velocities of both signs, and with gravity in the plane.
+    #[test]
+    fn fused_dynamics_equals_reference_bitwise() {
+        let mut params = PlantParams::paper();
+        let mut checked = 0;
+        for gravity in [[0.0, 0.0], [0.3, -9.81]] {
+            params.gravity = gravity;
+            let plant = PantographPlant::new(params);
+            for ix in -8..=8 {
+                for iy in 0..=12 {
+                    let target = [0.012 * f64::from(ix), 0.20 + 0.012 * f64::from(iy)];
+                    let Some(q) = plant.inverse(target) else {
+                        continue;
+                    };
+                    let g = plant.geometry(q).unwrap();
+                    let bits = |m: Mat2| m.map(|r| r.map(f64::to_bits));
+                    assert_eq!(
+                        bits(plant.mass_matrix_at(&g)),
+                        bits(plant.mass_matrix_reference(&g))
+                    );
+                    let b = plant.body_jacobians(&g);
+                    assert_eq!(
+                        plant.gravity_from(&g, &b).map(f64::to_bits),
+                        plant.gravity_reference(&g).map(f64::to_bits)
+                    );
+                    for qd in [[0.0, 0.0], [1.3, -0.7], [-4.1, 2.9], [0.02, 7.5]] {
+                        let s = PlantState { q, qd };
+                        assert_eq!(
+                            plant.bias(&s).unwrap().map(f64::to_bits),
+                            plant.bias_reference(&s, &g).map(f64::to_bits),
+                            "{q:?} {qd:?}"
+                        );
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 200, "{checked} configurations");
     }
 
     #[test]

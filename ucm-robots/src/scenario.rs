@@ -505,15 +505,15 @@ pub fn run_with<C: TaskController + ?Sized>(
     let q0 = plant
         .inverse(p0)
         .ok_or(SimError::Unreachable { x: p0[0], y: p0[1] })?;
-    let mut sim = PlantSim {
+    let mut sim = PlantSim::new(
         plant,
-        obstacles: vec![Obstacle::new(scenario.shape.clone(), contact)],
-        friction: true,
-        state: PlantState {
+        vec![Obstacle::new(scenario.shape.clone(), contact)],
+        true,
+        PlantState {
             q: q0,
             qd: [0.0; 2],
         },
-    };
+    );
     let mut sensor_params = opts.sensor;
     sensor_params.delay_ticks += opts.delay_ticks;
     let mut sensors = LoopSensors {

@@ -161,6 +161,8 @@ pub struct ForceSensor {
     started: bool,
     delay: Delay,
     rng: Pcg32,
+    /// The last period (s) and its filter pole `exp(−ω dt)`.
+    pole: Option<(f64, f64)>,
 }
 
 impl ForceSensor {
@@ -173,15 +175,25 @@ impl ForceSensor {
             started: false,
             delay: Delay::new(params.delay_ticks),
             rng: Pcg32::new(seed, 0xF0_75E5),
+            pole: None,
         }
     }
 
     /// Samples the true force `f` (N) after `dt` s and writes the reading into `out`.
     pub fn read(&mut self, f: &[f64], dt: f64, out: &mut [f64]) {
-        let a = if self.params.bandwidth.is_finite() {
-            (-self.params.bandwidth * dt).exp()
-        } else {
+        let a = if !self.params.bandwidth.is_finite() {
             0.0
+        } else {
+            match self.pole {
+                // The period rarely changes (only with jitter or a dropped tick): the filter
+                // pole of the last period, the same number `exp` would give again.
+                Some((d, a)) if d.to_bits() == dt.to_bits() => a,
+                _ => {
+                    let a = (-self.params.bandwidth * dt).exp();
+                    self.pole = Some((dt, a));
+                    a
+                }
+            }
         };
         for i in 0..f.len() {
             self.filtered[i] = if self.started {

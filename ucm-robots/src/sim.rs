@@ -24,7 +24,7 @@ use ucm_core::{
 use ucm_kinematics::Pantograph;
 
 use crate::environment::Obstacle;
-use crate::pantograph::{PantographPlant, PlantState, task_velocity};
+use crate::pantograph::{Geometry, PantographPlant, PlantState, task_velocity};
 use crate::record::{FaultEvent, RunRecord, columns as col};
 use crate::sensors::{ForceSensor, JointSensors, Pcg32, saturate};
 
@@ -506,6 +506,24 @@ pub struct PlantSim {
     pub friction: bool,
     /// State.
     pub state: PlantState,
+    /// The geometry of the last [`Plant::sense`]: the first RK stage of the next
+    /// [`PlantSim::advance`] starts from the same configuration and reuses it (checked: same
+    /// link lengths and `q`, bit for bit).
+    sensed: Option<SensedGeometry>,
+}
+
+/// A geometry with the link lengths and configuration it was evaluated for (the geometry
+/// depends on nothing else).
+#[derive(Clone, Copy, Debug)]
+struct SensedGeometry {
+    key: [u64; 5],
+    geometry: Geometry,
+}
+
+/// The bits of everything [`PantographPlant::geometry`] depends on: `h`, `l1`, `l2`, `q`.
+fn geometry_key(plant: &PantographPlant, q: [f64; 2]) -> [u64; 5] {
+    let p = &plant.params;
+    [p.h, p.l1, p.l2, q[0], q[1]].map(f64::to_bits)
 }
 
 /// Contact summary at a state.
@@ -524,6 +542,33 @@ pub struct ContactState {
 pub struct PlantFault;
 
 impl PlantSim {
+    /// A simulation of `plant` among `obstacles` from `state`, friction on or off.
+    pub fn new(
+        plant: PantographPlant,
+        obstacles: Vec<Obstacle>,
+        friction: bool,
+        state: PlantState,
+    ) -> Self {
+        Self {
+            plant,
+            obstacles,
+            friction,
+            state,
+            sensed: None,
+        }
+    }
+
+    /// The geometry at `q`: the one [`Plant::sense`] kept when it was evaluated for this plant
+    /// and exactly this `q`, else a new evaluation.
+    fn geometry_at(&self, q: [f64; 2]) -> Result<Geometry, PlantFault> {
+        if let Some(c) = &self.sensed {
+            if c.key == geometry_key(&self.plant, q) {
+                return Ok(c.geometry);
+            }
+        }
+        self.plant.geometry(q).map_err(|_| PlantFault)
+    }
+
     /// Contact force at time `t` for the current state.
     pub fn contact(&self, t: f64, s: &PlantState) -> Result<ContactState, PlantFault> {
         let g = self.plant.geometry(s.q).map_err(|_| PlantFault)?;
@@ -546,10 +591,20 @@ impl PlantSim {
 
     fn deriv(&self, t: f64, s: &PlantState, tau: [f64; 2]) -> Result<[f64; 4], PlantFault> {
         let g = self.plant.geometry(s.q).map_err(|_| PlantFault)?;
-        let c = self.contact_at(t, g.p, task_velocity(&g, s.qd));
+        self.deriv_at(t, s, &g, tau)
+    }
+
+    fn deriv_at(
+        &self,
+        t: f64,
+        s: &PlantState,
+        g: &Geometry,
+        tau: [f64; 2],
+    ) -> Result<[f64; 4], PlantFault> {
+        let c = self.contact_at(t, g.p, task_velocity(g, s.qd));
         let qdd = self
             .plant
-            .acceleration_at(s, &g, tau, [-c.f_e[0], -c.f_e[1]], self.friction);
+            .acceleration_at(s, g, tau, [-c.f_e[0], -c.f_e[1]], self.friction);
         Ok([s.qd[0], s.qd[1], qdd[0], qdd[1]])
     }
 
@@ -569,7 +624,12 @@ impl PlantSim {
         for n in 0..substeps {
             let t0 = t + n as f64 * h;
             let s = self.state;
-            let k1 = self.deriv(t0, &s, tau)?;
+            let k1 = if n == 0 {
+                let g = self.geometry_at(s.q)?;
+                self.deriv_at(t0, &s, &g, tau)?
+            } else {
+                self.deriv(t0, &s, tau)?
+            };
             let k2 = self.deriv(t0 + h / 2.0, &add(&s, &k1, h / 2.0), tau)?;
             let k3 = self.deriv(t0 + h / 2.0, &add(&s, &k2, h / 2.0), tau)?;
             let k4 = self.deriv(t0 + h, &add(&s, &k3, h), tau)?;
@@ -579,6 +639,7 @@ impl PlantSim {
             }
             self.state = add(&s, &k, h);
         }
+        self.sensed = None;
         Ok(())
     }
 }
@@ -625,7 +686,11 @@ impl Plant for PlantSim {
     }
     fn sense(&mut self, t: f64) -> Result<Sensed, PlantFault> {
         let s = self.state;
-        let g = self.plant.geometry(s.q).map_err(|_| PlantFault)?;
+        let g = self.geometry_at(s.q)?;
+        self.sensed = Some(SensedGeometry {
+            key: geometry_key(&self.plant, s.q),
+            geometry: g,
+        });
         let c = self.contact_at(t, g.p, task_velocity(&g, s.qd));
         Ok(Sensed {
             p: [g.p[0], g.p[1], 0.0],

@@ -13,12 +13,7 @@ use ucm_robots::sim::PlantSim;
 fn energy_is_conserved() {
     let plant = PantographPlant::new(PlantParams::paper());
     let q = plant.inverse([0.01, 0.29]).unwrap();
-    let mut sim = PlantSim {
-        plant,
-        obstacles: Vec::new(),
-        friction: false,
-        state: PlantState { q, qd: [2.0, -1.5] },
-    };
+    let mut sim = PlantSim::new(plant, Vec::new(), false, PlantState { q, qd: [2.0, -1.5] });
     let e0 = plant.kinetic_energy(&sim.state).unwrap();
     let mut worst: f64 = 0.0;
     for k in 0..5000 {
@@ -52,12 +47,7 @@ fn energy_with_gravity_is_conserved() {
         }
         u + 9.81 * p.end_mass * g.p[1]
     };
-    let mut sim = PlantSim {
-        plant,
-        obstacles: Vec::new(),
-        friction: false,
-        state: PlantState { q, qd: [0.5, 0.5] },
-    };
+    let mut sim = PlantSim::new(plant, Vec::new(), false, PlantState { q, qd: [0.5, 0.5] });
     let e = |s: &PlantState| plant.kinetic_energy(s).unwrap() + potential(s);
     let e0 = e(&sim.state);
     let scale = plant.kinetic_energy(&sim.state).unwrap().max(1e-3);
