@@ -262,6 +262,7 @@ impl PantographPlant {
     }
 
     /// Forward geometry at `q`.
+    #[inline]
     pub fn geometry(&self, q: [f64; 2]) -> Result<Geometry, AssemblyFault> {
         let p = &self.params;
         if !(q[0].is_finite() && q[1].is_finite()) {
@@ -590,7 +591,7 @@ impl PantographPlant {
         let p = &self.params;
         let gr = p.gravity;
         let mut t = [0.0; 2];
-        if gr == [0.0, 0.0] {
+        if gr[0] == 0.0 && gr[1] == 0.0 {
             return t;
         }
         for (i, ti) in t.iter_mut().enumerate() {
