@@ -485,7 +485,8 @@ impl Workload for PandaFkJacobian {
 }
 
 /// Simulated seconds per wall-clock second of Exp-1 with its default options (the median of
-/// `runs` runs; sensor model, RK4 with 10 substeps, 5 kHz controller).
+/// `runs` runs; sensor model, RK4 with the scenario's default 2 substeps, 5 kHz controller,
+/// under the supervisor, every tick recorded, the metrics at the end).
 pub fn exp1_realtime_factor(runs: usize) -> f64 {
     use ucm_robots::scenario::{Scenario, ScenarioOptions, run_scenario};
     let scenario = Scenario::exp1();

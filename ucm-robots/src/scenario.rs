@@ -83,9 +83,12 @@ pub struct ScenarioOptions {
     pub duration: Option<f64>,
     /// Control period, s. Default 200 µs (paper).
     pub dt: f64,
-    /// RK4 substeps per control period. Default 2 (100 µs; Exp-1..3 metrics agree with
-    /// 10 substeps of 20 µs to three significant digits, and the fastest mode, a 50 kN/m
-    /// contact at ω ≈ 500 rad/s, has ω h = 0.05).
+    /// RK4 substeps per control period. Default 2 (100 µs; the fastest mode, a 50 kN/m
+    /// contact at ω ≈ 500 rad/s, has ω h = 0.05). Against 10 substeps of 20 µs the metrics of
+    /// Exp-1..3 differ by up to 2.1 % with the F/T sensor and up to 3.3 % with the RFOB (one
+    /// peak torque by 11.7 %), of the order of the spread (up to 2 %) that a last-bit change
+    /// of the plant alone causes in these closed loops (`cargo run --release -p ucm-robots
+    /// --example substeps`, `docs/performance.md`).
     pub substeps: usize,
     /// Nominal inertia scale `S`: `A_n = S · M(q)`. Default 1.
     pub inertia_scale: f64,
