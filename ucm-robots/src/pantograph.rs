@@ -349,7 +349,8 @@ impl PantographPlant {
 
     /// The body Jacobians: for each of the five moving bodies (proximal 1, 2, distal 1, 2,
     /// end mass), the CoM velocity Jacobian (m/rad) and angular velocity row (rad/rad). The
-    /// straightforward formulation, kept as the reference of [`Self::dynamics_at`] (tests).
+    /// straightforward formulation, kept as the tests' reference of the fused evaluation
+    /// ([`Self::body_jacobians`] with `mass_matrix_from`, `bias_from`, `gravity_from`).
     #[cfg(test)]
     fn bodies(&self, g: &Geometry) -> [(LinkData, Mat2, [f64; 2]); 5] {
         let p = &self.params;
@@ -479,8 +480,8 @@ impl PantographPlant {
                 [dn[1] * tj[0], dn[1] * tj[1]],
             ];
             // Column `i` has the own elbow's velocity `l1 perp(q_i)` too.
-            jv[0][i] = p.l1 * de[0] + jv[0][i];
-            jv[1][i] = p.l1 * de[1] + jv[1][i];
+            jv[0][i] += p.l1 * de[0];
+            jv[1][i] += p.l1 * de[1];
             jv
         });
         BodyJacobians { prox, dist }

@@ -561,10 +561,10 @@ impl PlantSim {
     /// The geometry at `q`: the one [`Plant::sense`] kept when it was evaluated for this plant
     /// and exactly this `q`, else a new evaluation.
     fn geometry_at(&self, q: [f64; 2]) -> Result<Geometry, PlantFault> {
-        if let Some(c) = &self.sensed {
-            if c.key == geometry_key(&self.plant, q) {
-                return Ok(c.geometry);
-            }
+        if let Some(c) = &self.sensed
+            && c.key == geometry_key(&self.plant, q)
+        {
+            return Ok(c.geometry);
         }
         self.plant.geometry(q).map_err(|_| PlantFault)
     }
