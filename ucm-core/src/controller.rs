@@ -172,6 +172,17 @@ pub struct UmcState<K: Kinematics, I: NominalInertia, M: TorqueModel> {
     a_vel: f64,
     qdd_meas: Vec<f64>,
     t_ext_hat: Vec<f64>,
+    /// The inner sections of an `N`-th order RFOB low-pass ([`UmcParams::rfob_filter_order`]),
+    /// `n (N − 1)` entries, and their values before this tick (restored after a fault).
+    rfob_sections: Vec<f64>,
+    rfob_sections_hold: Vec<f64>,
+    /// The axis modes of the last good tick ([`UmcParams::rfob_exogenous_acceleration`]).
+    mode_prev: Vec<AxisMode>,
+    /// The unlimited command `A_n q̈_des + T̂_dis` of the last two ticks and its
+    /// velocity-consistent filter (as `torque_ref`), for the same option.
+    torque_cmd_prev: Vec<f64>,
+    torque_cmd_prev2: Vec<f64>,
+    torque_cmd_ref: Vec<f64>,
     model_buf: Vec<f64>,
     tmp_n: Vec<f64>,
     tmp_n2: Vec<f64>,
@@ -240,6 +251,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> UmcState<K, I, M> {
         for v in [
             &mut self.t_dis_hat,
             &mut self.t_ext_hat,
+            &mut self.rfob_sections,
             &mut self.sigma_dis_hat,
             &mut self.u_prev,
             &mut self.known_prev,
@@ -419,6 +431,12 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             a_vel: 0.0,
             qdd_meas: vec![0.0; n],
             t_ext_hat: vec![0.0; n],
+            rfob_sections: vec![0.0; n * (self.params.rfob_filter_order - 1)],
+            rfob_sections_hold: vec![0.0; n * (self.params.rfob_filter_order - 1)],
+            mode_prev: vec![AxisMode::Position; m],
+            torque_cmd_prev: vec![0.0; n],
+            torque_cmd_prev2: vec![0.0; n],
+            torque_cmd_ref: vec![0.0; n],
             model_buf: vec![0.0; n],
             tmp_n: vec![0.0; n],
             tmp_n2: vec![0.0; n],
@@ -497,6 +515,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             && st.m == self.dims.task
             && st.sigma_dis_hat.len() == self.sigma_len()
             && st.a_dob.len() == self.dims.dof
+            && st.rfob_sections.len() == self.dims.dof * (self.params.rfob_filter_order - 1)
     }
 
     /// One control period: reads `input`, advances `state`, writes the torque and the
@@ -523,6 +542,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         }
         copy(&mut state.t_dis_hold, &state.t_dis_hat);
         copy(&mut state.t_ext_hold, &state.t_ext_hat);
+        copy(&mut state.rfob_sections_hold, &state.rfob_sections);
         copy(&mut state.sigma_hold, &state.sigma_dis_hat);
         copy(&mut state.torque_hold, &state.torque_prev);
         copy(&mut state.c_hat_hold, &state.c_hat);
@@ -536,6 +556,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                     let st = &mut *state;
                     st.t_dis_hat.copy_from_slice(&st.t_dis_hold);
                     st.t_ext_hat.copy_from_slice(&st.t_ext_hold);
+                    st.rfob_sections.copy_from_slice(&st.rfob_sections_hold);
                     st.sigma_dis_hat.copy_from_slice(&st.sigma_hold);
                     st.torque_prev.copy_from_slice(&st.torque_hold);
                     st.c_hat.copy_from_slice(&st.c_hat_hold);
@@ -837,20 +858,58 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                         &mut st.model_buf,
                     );
                 // The RFOB removes the fraction β of A_n q̈ (UmcParams::rfob_inertia_fraction).
-                for i in 0..st.tmp_n2.len() {
-                    st.tmp_n2[i] = p.rfob_inertia_fraction * st.tmp_n[i];
+                let beta = p.rfob_inertia_fraction;
+                if p.rfob_exogenous_acceleration && p.task_alpha == TaskAlpha::Consistent {
+                    // (1 − β) Jᵀ Λ ẍ^ff with last tick's factor of M = J A_n⁻¹ Jᵀ + λ²I.
+                    for i in 0..m {
+                        st.tmp_m[i] = if st.mode_prev[i].is_force() {
+                            0.0
+                        } else {
+                            input.xdd_ref[i]
+                        };
+                    }
+                    stages::solve_task(&st.mm, &mut st.tmp_m);
+                    stages::transpose_map(&st.jac, &st.tmp_m, &mut st.tmp_n2);
+                    // What the limits took away, filtered like T_ref.
+                    stages::torque_reference(
+                        velocity_pole,
+                        &st.torque_cmd_prev,
+                        &st.torque_cmd_prev2,
+                        &mut st.torque_cmd_ref,
+                    );
+                    for i in 0..st.tmp_n2.len() {
+                        let limited = st.torque_ref[i] - st.torque_cmd_ref[i];
+                        st.tmp_n2[i] = beta * st.tmp_n[i] + (1.0 - beta) * (st.tmp_n2[i] + limited);
+                    }
+                } else {
+                    for i in 0..st.tmp_n2.len() {
+                        st.tmp_n2[i] = beta * st.tmp_n[i];
+                    }
                 }
-                stages::reaction_observer(
-                    st.a_rfob,
-                    &st.torque_ref,
-                    &st.tmp_n2,
-                    model.then_some(&st.model_buf[..]),
-                    &mut st.t_ext_hat,
-                );
+                if st.rfob_sections.is_empty() {
+                    stages::reaction_observer(
+                        st.a_rfob,
+                        &st.torque_ref,
+                        &st.tmp_n2,
+                        model.then_some(&st.model_buf[..]),
+                        &mut st.t_ext_hat,
+                    );
+                } else {
+                    stages::reaction_observer_cascade(
+                        st.a_rfob,
+                        &st.torque_ref,
+                        &st.tmp_n2,
+                        model.then_some(&st.model_buf[..]),
+                        &mut st.rfob_sections,
+                        &mut st.t_ext_hat,
+                    );
+                }
             }
         } else {
             // (Re)start the filtered torque from the torque held so far.
             st.torque_ref.copy_from_slice(&st.torque_prev);
+            st.torque_cmd_ref.copy_from_slice(&st.torque_prev);
+            st.torque_cmd_prev.copy_from_slice(&st.torque_prev);
         }
 
         // Contact force in task space: measured, or F̂ = (J Jᵀ + λ²I)⁻¹ J T̂_e, with T̂_e
@@ -1211,6 +1270,17 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             copy(&mut st.u_prev, &out.xdd_des);
         }
 
+        st.mode_prev.copy_from_slice(&out.mode);
+        if p.rfob_exogenous_acceleration
+            && matches!(p.force_source, ForceSource::ReactionObserver { .. })
+        {
+            // The unlimited command T^cmd = A_n q̈_des + T̂_dis of this tick.
+            copy(&mut st.torque_cmd_prev2, &st.torque_cmd_prev);
+            st.inertia.mul(&out.qdd_des, &mut st.torque_cmd_prev);
+            for i in 0..n {
+                st.torque_cmd_prev[i] += st.t_dis_hat[i];
+            }
+        }
         copy(&mut st.torque_prev2, &st.torque_prev);
         copy(&mut st.torque_prev, &out.torque);
         copy(&mut st.qd_prev, input.qd);

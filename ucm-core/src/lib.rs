@@ -144,7 +144,7 @@ pub use controller::{AxisMode, TickInput, TickOutput, Umc, UmcState};
 pub use error::{InputField, ParamError, TickError};
 pub use params::{
     AntiWindup, ConvergenceLaw, Discretization, ForceSource, FrictionAdaptation, NullSpace,
-    StiffnessRegression, StiffnessScheduling, TaskAlpha, UmcParams, VelocitySource,
+    RFOB_MAX_ORDER, StiffnessRegression, StiffnessScheduling, TaskAlpha, UmcParams, VelocitySource,
 };
 pub use plugin::{
     ConstantInertia, JointSpace, Kinematics, KinematicsDims, KinematicsFault, KinematicsInertia,

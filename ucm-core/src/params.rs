@@ -235,6 +235,9 @@ pub struct FrictionAdaptation {
     pub hold: f64,
 }
 
+/// Largest [`UmcParams::rfob_filter_order`].
+pub const RFOB_MAX_ORDER: usize = 4;
+
 /// All controller parameters. Build with [`UmcParams::new`] or [`UmcParams::paper_table1`],
 /// change fields, and hand to [`crate::Umc::new`], which validates them.
 #[derive(Clone, Debug, PartialEq)]
@@ -303,6 +306,38 @@ pub struct UmcParams {
     /// feedback and the loop breaks at `βS ≈ 1.11` on the pantograph (`docs/robustness.md`, "The reaction
     /// force observer with a wrong model"). `β = 0.8` keeps `βS < 1` up to `S = 1.25`.
     pub rfob_inertia_fraction: f64,
+    /// Order `N` of the reaction force observer's low-pass, 1 to [`RFOB_MAX_ORDER`]:
+    /// `T̂_e = Q_N(s) (T_ref − β A_n q̈ − T_model)` with
+    /// $Q_N(s) = \left(\frac{g}{s + g}\right)^N$, `N` identical first-order sections at the
+    /// bandwidth `g` of [`ForceSource::ReactionObserver`], each discretised like the DOB
+    /// ([`Discretization`]). Default 1 (the paper's first-order RFOB, `Q_1` of (3)).
+    /// `A_n q̈` is the difference of a velocity estimate, so its noise rises with frequency
+    /// (encoder quantization differenced twice); `Q_1` passes it as `g A_n q̇_noise`, `Q_N`
+    /// rolls it off as `g^N / ω^{N−1}` above `g`. The group delay at low frequency is `N/g`.
+    pub rfob_filter_order: usize,
+    /// Remove from the RFOB all of the inertial force that the loop did not command, not
+    /// only the fraction `β` ([`TaskAlpha::Consistent`] only; ignored in
+    /// [`TaskAlpha::PaperLiteral`]). Default `false`. With `β < 1` the estimate keeps
+    /// `(1 − β) A_n q̈`. Two parts of that acceleration do not come from the law's output and
+    /// so carry no feedback path; with this on they are removed in full:
+    /// - the reference's own acceleration, $(1-\beta) J^T \Lambda \ddot x^{ff}$ with
+    ///   `ẍ^ff_i = ẍ_ref,i` on the axes that were in position mode last tick (0 on force-mode
+    ///   axes, where (16) does not feed it forward) and
+    ///   $\Lambda = (J A_n^{-1} J^T + \lambda^2 I)^{-1}$ of last tick;
+    /// - what the torque and torque-rate limits took away, $(1-\beta)(T - T^{cmd})$, `T` the
+    ///   applied and `T^cmd = A_n q̈_des + T̂_dis` the unlimited command, through the same
+    ///   velocity-consistent filter as `T_ref` ([`VelocitySource`]).
+    ///
+    /// $\hat T^e = Q(T_{ref} - \beta A_n \ddot q - (1-\beta)(J^T\Lambda\ddot x^{ff} + T_{ref} -
+    /// T^{cmd}_{ref}) - T_{model})$. What stays is `(1 − β)` of the loop's own commanded
+    /// acceleration, the feedthrough `β` exists for, and `(1 − S)` of the rest for
+    /// `A_n = S A`. On a moving contact (the table task's circle) the reference's tangential
+    /// acceleration otherwise leaks into the normal force through the map of
+    /// [`stages::task_force`]; under a torque-rate limit the arm's sag while the torque ramps
+    /// up to gravity otherwise reads as a contact.
+    ///
+    /// [`stages::task_force`]: crate::stages::task_force
+    pub rfob_exogenous_acceleration: bool,
     /// Contact-stiffness scheduling. Default: off, `K_en = 5000 N/m`.
     pub stiffness: StiffnessScheduling,
     /// Online correction of the RFOB's Coulomb friction model. Default: off.
@@ -343,6 +378,8 @@ impl UmcParams {
             singularity_damping: 1e-6,
             safe_damping: 20.0,
             rfob_inertia_fraction: 0.8,
+            rfob_filter_order: 1,
+            rfob_exogenous_acceleration: false,
             stiffness: StiffnessScheduling {
                 enabled: false,
                 nominal: vec![5000.0; task],
@@ -479,6 +516,13 @@ impl UmcParams {
                 field: "rfob_inertia_fraction",
                 index: 0,
                 value: self.rfob_inertia_fraction,
+            });
+        }
+        if !(1..=RFOB_MAX_ORDER).contains(&self.rfob_filter_order) {
+            return Err(ParamError::OutOfRange {
+                field: "rfob_filter_order",
+                index: 0,
+                value: self.rfob_filter_order as f64,
             });
         }
         length("stiffness.nominal", &self.stiffness.nominal, m)?;

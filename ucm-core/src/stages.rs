@@ -99,6 +99,36 @@ pub fn reaction_observer(
     }
 }
 
+/// Reaction force observer with an `N`-th order low-pass ([`crate::UmcParams::rfob_filter_order`]):
+/// the residual of [`reaction_observer`] through `N` identical first-order sections of pole `a`,
+///
+/// $$z^{(1)}_k = a z^{(1)}_{k-1} + (1-a)(T_{ref} - A_n\ddot q_k - T_{model}),\quad
+/// z^{(j)}_k = a z^{(j)}_{k-1} + (1-a) z^{(j-1)}_k,\quad \hat T^e_k = z^{(N)}_k$$
+///
+/// (N·m, N). `sections` holds `z^{(1)} … z^{(N−1)}` joint-major (`n (N − 1)` entries; empty for
+/// `N = 1`, which is [`reaction_observer`] exactly); `t_ext_hat` is `z^{(N)}`.
+#[inline]
+pub fn reaction_observer_cascade(
+    pole: f64,
+    torque_ref: &[f64],
+    an_qdd: &[f64],
+    model: Option<&[f64]>,
+    sections: &mut [f64],
+    t_ext_hat: &mut [f64],
+) {
+    let n = t_ext_hat.len();
+    let inner = sections.len().checked_div(n).unwrap_or(0);
+    for (i, t) in t_ext_hat.iter_mut().enumerate() {
+        let m = model.map_or(0.0, |m| m[i]);
+        let mut u = torque_ref[i] - an_qdd[i] - m;
+        for z in sections[i * inner..(i + 1) * inner].iter_mut() {
+            *z = pole * *z + (1.0 - pole) * u;
+            u = *z;
+        }
+        *t = pole * *t + (1.0 - pole) * u;
+    }
+}
+
 /// Maps an estimated joint torque to the task: $\hat F = (JJ^T + \lambda^2 I)^{-1} J \hat T^e$
 /// (N, N·m). The lower triangle of `jj` (`m × m`) is overwritten with the factor (the strict
 /// upper triangle is not used).

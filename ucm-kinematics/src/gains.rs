@@ -355,6 +355,38 @@ pub fn for_chain(
     })
 }
 
+/// The RFOB bandwidth of the rule as a fraction of the control rate: `g_r = 0.2/Δt`
+/// (200 rad/s at 1 kHz), at most 2500 rad/s ([`rfob_route`]).
+pub const RFOB_BANDWIDTH_RATE: f64 = 0.2;
+/// The order of the rule's RFOB low-pass ([`ucm_core::UmcParams::rfob_filter_order`],
+/// [`rfob_route`]).
+pub const RFOB_FILTER_ORDER: usize = 2;
+
+/// The rule's reaction-force-observer route (no F/T sensor), applied on top of
+/// [`for_chain`]'s parameters by a caller that selects the RFOB (`ucm simulate table
+/// --force-source rfob`): [`ucm_core::ForceSource::ReactionObserver`] at
+/// `g_r = min(0.2/Δt, 2500)` rad/s ([`RFOB_BANDWIDTH_RATE`]) with a second-order low-pass
+/// ([`RFOB_FILTER_ORDER`]) and the exogenous inertial force removed in full
+/// ([`ucm_core::UmcParams::rfob_exogenous_acceleration`]); `β` and everything else unchanged.
+///
+/// Why (measured on the table task, docs/bring-your-own-robot.md, "The RFOB on the table
+/// task"): at the DOB bandwidth `g_d = 0.05/Δt` the first-order RFOB lags the contact by
+/// 20 ms and the Panda's contact rings (force RMS 28.9 %); the error does not move with the
+/// encoder quantization (29.0 % with a 2⁵² count encoder) but drops with the bandwidth (first
+/// order: 3.4 % at 100 rad/s, 2.5 % at 200), which a first-order filter pays with the
+/// differenced velocity noise `g_r A_n q̇_noise` in the torque (p99 2.1 and 4.6 kN·m/s). The
+/// second order rolls that noise off as `g_r²/ω` above `g_r` (p99 0.51 kN·m/s at 200 rad/s,
+/// 1.2 at 300). The remaining error on the circle is the `(1 − β) A_n q̈` that `β = 0.8`
+/// keeps (β ≥ 0.9 makes the contact ring on the Panda at `A_n = A`), whose reference part the
+/// exogenous term removes (Panda 3.27 % → 2.52 %, ×0.8: 5.19 % → 3.92 %).
+pub fn rfob_route(p: &mut UmcParams) {
+    p.force_source = ucm_core::ForceSource::ReactionObserver {
+        bandwidth: (RFOB_BANDWIDTH_RATE / p.dt).min(2500.0),
+    };
+    p.rfob_filter_order = RFOB_FILTER_ORDER;
+    p.rfob_exogenous_acceleration = true;
+}
+
 /// `UmcParams::for_chain(..)`: [`for_chain`] as an associated function of
 /// [`UmcParams`] (bring the trait into scope, e.g. with `use ucm::prelude::*`).
 pub trait ForChain: Sized {

@@ -8,7 +8,12 @@
 //! package's `.../share/example-robot-data/robots`. Options (for trying other settings; none
 //! changes the rule):
 //! - `--arms a,b` only these (names as printed); `--scales 1,0.8` the `A_n` scales;
-//!   `--position` the position task; `--rfob` the RFOB instead of the sensor;
+//!   `--position` the position task; `--rfob` the RFOB instead of the sensor (the rule's RFOB
+//!   route, `ucm_kinematics::rfob_route`); `--rfob-bw G` instead an RFOB at `G` rad/s as
+//!   given (order 1, β 0.8, no exogenous term: `--rfob-bw 50` is the route before issue 13's
+//!   RFOB work), with `--order N`, `--beta B`, `--ff` (`rfob_exogenous_acceleration`);
+//!   `--counts C` encoder counts per revolution, `--vbw W` velocity-estimate bandwidth;
+//!   `--csv PREFIX` writes each run's record to `PREFIX_<arm>_<scale>.csv`;
 //!   `--limit R` a torque-rate limit, N·m/s;
 //! - `--no-friction`: every `friction="…"` of the URDF set to 0 (plant and rule alike);
 //! - `--gs G` / `--gd G`: every σ-observer / DOB bandwidth set to `G` rad/s;
@@ -207,6 +212,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             kv.join(" "),
             gsv.join(" ")
         );
+        if let Some(b) = arg(&args, "--rfob-bw") {
+            p.force_source = ucm_core::ForceSource::ReactionObserver {
+                bandwidth: b.parse()?,
+            };
+        }
+        if let Some(o) = arg(&args, "--order") {
+            p.rfob_filter_order = o.parse()?;
+        }
+        if args.iter().any(|a| a == "--ff") {
+            p.rfob_exogenous_acceleration = true;
+        }
+        if let Some(b) = arg(&args, "--beta") {
+            p.rfob_inertia_fraction = b.parse()?;
+        }
         s.gains = ArmGains::Params(p);
         for &sc in &scales {
             let o = ArmOptions {
@@ -216,10 +235,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 } else {
                     ForceFeed::Sensor
                 },
+                encoder_counts: arg(&args, "--counts")
+                    .map(|c| c.parse().unwrap())
+                    .unwrap_or(ArmOptions::default().encoder_counts),
+                velocity_bandwidth: arg(&args, "--vbw")
+                    .map(|c| c.parse().unwrap())
+                    .unwrap_or(ArmOptions::default().velocity_bandwidth),
                 ..ArmOptions::default()
             };
             let mut rec = run_arm_scenario(&s, &o)?;
             table_metrics(&mut rec);
+            if let Some(csv) = arg(&args, "--csv") {
+                ucm_robots::output::write_csv(
+                    &rec,
+                    std::path::Path::new(&format!("{csv}_{name}_{sc}.csv")),
+                )?;
+            }
             let m = |k: &str| rec.metrics.get(k).copied().unwrap_or(f64::NAN);
             println!(
                 "{name} x{sc}: force {:.2} % peak {:.2} free {:.3} mm tang {:.3} mm rate max {:.0} p99 {:.0}{}",

@@ -865,8 +865,10 @@ pub struct ArmOptions {
     /// [`Supervision::ScenarioDefault`] ([`ArmScenario::safety_limits`]).
     pub supervisor: Supervision,
     /// Where the controller's contact force comes from. Default [`ForceFeed::Sensor`] (the F/T
-    /// sensor at the tool); [`ForceFeed::Rfob`]: the UMC's reaction force observer
-    /// (`ForceSource::ReactionObserver` at the DOB bandwidth), no sensor; [`ForceFeed::Ideal`]:
+    /// sensor at the tool); [`ForceFeed::Rfob`]: the UMC's reaction force observer, no sensor,
+    /// as the gain rule's RFOB route sets it ([`ucm_kinematics::rfob_route`]: second order at
+    /// `0.2/Δt`, the exogenous inertial force removed) unless the scenario's parameters
+    /// already name a `ForceSource::ReactionObserver`, which is then used as given; [`ForceFeed::Ideal`]:
     /// the exact contact force.
     pub force_source: ForceFeed,
     /// Nominal inertia of the UMC, as a multiple of the URDF's: `A_n(q) = S · A(q)`,
@@ -1083,16 +1085,14 @@ impl ArmUmcController {
         params.velocity_source = VelocitySource::FilteredDifference {
             bandwidth: opts.velocity_bandwidth,
         };
-        params.force_source = match opts.force_source {
-            ForceFeed::Rfob => ForceSource::ReactionObserver {
-                bandwidth: params
-                    .dob_bandwidth
-                    .iter()
-                    .copied()
-                    .fold(f64::INFINITY, f64::min),
-            },
-            ForceFeed::Ideal | ForceFeed::Sensor => ForceSource::Measured,
-        };
+        match (opts.force_source, params.force_source) {
+            // Parameters that already name an RFOB are used as given.
+            (ForceFeed::Rfob, ForceSource::ReactionObserver { .. }) => {}
+            (ForceFeed::Rfob, ForceSource::Measured) => ucm_kinematics::rfob_route(&mut params),
+            (ForceFeed::Ideal | ForceFeed::Sensor, _) => {
+                params.force_source = ForceSource::Measured
+            }
+        }
         let umc = Umc::with_model(kin, nominal, torque_model, params)?;
         let out = umc.new_output();
         let umc = Guarded::new(umc, limits)?;
