@@ -727,6 +727,25 @@ mod tests {
     }
 
     #[test]
+    fn rfob_filter_order_must_be_one_to_four() {
+        for (order, ok) in [(0, false), (1, true), (4, true), (5, false)] {
+            let mut p = UmcParams::paper_table1();
+            p.rfob_filter_order = order;
+            let r = p.validate(dims());
+            assert_eq!(r.is_ok(), ok, "order {order}: {r:?}");
+            if !ok {
+                assert!(matches!(
+                    r,
+                    Err(ParamError::OutOfRange {
+                        field: "rfob_filter_order",
+                        ..
+                    })
+                ));
+            }
+        }
+    }
+
+    #[test]
     fn rejects_each_kind_of_bad_value() {
         let mut p = UmcParams::paper_table1();
         p.c[1] = -1.0;

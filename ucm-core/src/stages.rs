@@ -820,6 +820,27 @@ mod tests {
     }
 
     #[test]
+    fn rfob_cascade_is_n_first_order_sections() {
+        // No sections: exactly the first-order observer.
+        let (mut a, mut b) = ([0.5], [0.5]);
+        reaction_observer(0.5, &[5.0], &[1.0], Some(&[1.5]), &mut a);
+        reaction_observer_cascade(0.5, &[5.0], &[1.0], Some(&[1.5]), &mut [], &mut b);
+        assert_eq!(a, b);
+        // Two joints, order 3 (two inner sections each), a = 0.5, residual 4 and 2 from rest:
+        // z1 = 2, z2 = 1, T̂ = 0.5 (joint 0); 1, 0.5, 0.25 (joint 1).
+        let mut z = [0.0; 4];
+        let mut t = [0.0; 2];
+        reaction_observer_cascade(0.5, &[5.0, 2.0], &[1.0, 0.0], None, &mut z, &mut t);
+        assert_eq!(z, [2.0, 1.0, 1.0, 0.5]);
+        assert!(close(t[0], 0.5) && close(t[1], 0.25));
+        // A constant residual is passed with unit gain.
+        for _ in 0..200 {
+            reaction_observer_cascade(0.5, &[5.0, 2.0], &[1.0, 0.0], None, &mut z, &mut t);
+        }
+        assert!(close(t[0], 4.0) && close(t[1], 2.0));
+    }
+
+    #[test]
     fn rfob_removes_the_model_and_maps_to_the_task() {
         // T_ref = 5, A_n q̈ = 1, model = 1.5: 2.5 measured; a = 0.5 from 0.5: 1.5.
         let mut t = [0.5];

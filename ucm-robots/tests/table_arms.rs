@@ -158,6 +158,45 @@ fn panda_table_with_the_franka_torque_rate_limit() {
     assert!(o.rate_max <= 1000.0 * (1.0 + 1e-9), "{}", o.rate_max);
 }
 
+/// Issue 13, item 2 with the RFOB (no F/T sensor; `ucm_kinematics::rfob_route`: second order
+/// at 0.2/Δt, the exogenous inertial force removed), where it is met: the Panda's pose and
+/// position tasks and the UR5's position task, ×1 and ×0.8. The UR5's pose task is not
+/// (11.2 %, docs/bring-your-own-robot.md, "The RFOB on the table task").
+#[test]
+fn shipped_arms_on_the_table_with_the_rfob() {
+    let [panda, ur5] = shipped();
+    for ((name, urdf, base, tip), task) in [
+        (panda, ArmTask::Pose),
+        (panda, ArmTask::Position),
+        (ur5, ArmTask::Position),
+    ] {
+        for inertia_scale in [1.0, 0.8] {
+            let c = Case {
+                task,
+                inertia_scale,
+                force: ForceFeed::Rfob,
+                ..POSE
+            };
+            let o = run_table(name, UrdfSource::Text(urdf.into()), base, tip, c);
+            assert_bounds(&format!("{name} rfob {} ×{inertia_scale}", task.name()), &o);
+        }
+    }
+}
+
+/// Issue 13, item 8 with the RFOB: the Panda's torque-rate p99 without a limit is within
+/// libfranka's 1000 N·m/s (516 N·m/s measured; 918 with the first-order RFOB at `g_d`, which
+/// missed the force bound).
+#[test]
+fn panda_rfob_torque_rate_without_a_limit() {
+    let urdf = UrdfSource::Text(ucm_robots::arm::PANDA_URDF.into());
+    let c = Case {
+        force: ForceFeed::Rfob,
+        ..POSE
+    };
+    let o = run_table("panda rfob", urdf, "panda_link0", "panda_link8", c);
+    assert!(o.rate_p99 <= 1000.0, "p99 {}", o.rate_p99);
+}
+
 /// `$EXAMPLE_ROBOT_DATA_DIR`, or `<site>/cmeel.prefix/share/example-robot-data/robots` of
 /// `$PYTHON` (default `python3`), for its purelib and its user site (`pip install --user`).
 fn example_robot_data() -> Result<PathBuf, String> {
@@ -248,6 +287,71 @@ fn example_robot_data_arms_on_the_table() {
             let o = run_table(name, path.as_path().into(), base, tip, c);
             let label = format!("{name} ×{inertia_scale}");
             assert_bounds(&label, &o);
+        }
+    }
+}
+
+/// The RFOB on the example-robot-data arms where the bounds are met (×1 and ×0.8): the
+/// position task on the Kinova Jaco 2, the UR3, the package's Panda and the SO-100, and the
+/// package's Panda's pose task. Missed, with numbers in docs/bring-your-own-robot.md: the pose
+/// task on the Jaco 2 (×0.8), UR3, UR10; the UR10's position task at ×0.8; the Z1 and the
+/// xArm7 (URDF Coulomb friction) on both tasks.
+#[test]
+fn example_robot_data_arms_on_the_table_with_the_rfob() {
+    let dir = match example_robot_data() {
+        Ok(d) => d,
+        Err(why) => {
+            println!("skipped: {why}");
+            return;
+        }
+    };
+    for (name, file, base, tip, task) in [
+        (
+            "kinova_jaco2",
+            "kinova_description/robots/kinova.urdf",
+            "j2s6s200_link_base",
+            "j2s6s200_end_effector",
+            ArmTask::Position,
+        ),
+        (
+            "ur3",
+            "ur_description/urdf/ur3_robot.urdf",
+            "base_link",
+            "tool0",
+            ArmTask::Position,
+        ),
+        (
+            "panda_erd",
+            "panda_description/urdf/panda.urdf",
+            "panda_link0",
+            "panda_hand_tcp",
+            ArmTask::Position,
+        ),
+        (
+            "panda_erd",
+            "panda_description/urdf/panda.urdf",
+            "panda_link0",
+            "panda_hand_tcp",
+            ArmTask::Pose,
+        ),
+        (
+            "so100",
+            "so_arm_description/urdf/so100.urdf",
+            "base",
+            "gripper",
+            ArmTask::Position,
+        ),
+    ] {
+        let path = dir.join(file);
+        for inertia_scale in [1.0, 0.8] {
+            let c = Case {
+                inertia_scale,
+                task,
+                force: ForceFeed::Rfob,
+                ..POSE
+            };
+            let o = run_table(name, path.as_path().into(), base, tip, c);
+            assert_bounds(&format!("{name} rfob {} ×{inertia_scale}", task.name()), &o);
         }
     }
 }
