@@ -77,6 +77,22 @@
 //!    switches with the true velocity, the model with the lagging, noisy estimate, and a
 //!    viscous term fed forward through that lag removes damping from the loop.
 //!
+//! 5. **Without an F/T sensor** (the reaction force observer), [`rfob_route`] on top of these
+//!    parameters: the RFOB at `g_r = 0.2/Δt` ([`RFOB_BANDWIDTH_RATE`]) with a second-order
+//!    low-pass ([`RFOB_FILTER_ORDER`], `UmcParams::rfob_filter_order`) and the exogenous
+//!    inertial force removed in full (`UmcParams::rfob_exogenous_acceleration`). The RFOB at
+//!    the DOB's `g_0` lags the contact by 20 ms and the contact rings (Panda, table task:
+//!    force RMS 28.9 %, unchanged with the encoder quantization off, so lag and not noise); a
+//!    first-order RFOB fast enough (2.5 % at 200 rad/s) passes the twice-differenced encoder
+//!    noise as `g_r A_n q̇_noise` (torque-rate p99 4.6 kN·m/s), the second order rolls it off
+//!    (0.51 kN·m/s). The reference's acceleration, which `β = 0.8` would leave in the
+//!    estimate as `(1 − β) Jᵀ Λ ẍ_ref` and which leaks into the normal force on the circle,
+//!    has no path from the law's output and is removed (Panda 3.27 % → 2.52 %, ×0.8 5.19 % →
+//!    3.92 %). Met on the Panda's pose and position tasks and the UR5's position task at ×1
+//!    and ×0.8 (`ucm-robots/tests/table_arms.rs`); not met on the UR arms' pose task, the
+//!    friction arms (Z1, xArm7) and under a 1 000 N·m/s torque-rate limit: the tables of
+//!    docs/bring-your-own-robot.md, "The RFOB on the table task" (`rule_sweep -- DIR --rfob`).
+//!
 //! The contact side is fixed, not derived: `ρ D_en = 1` (α = 1 in both modes, (15)) with
 //! `D_en` = [`DEFAULT_ENVIRONMENT_DAMPING`] (100 N·s/m, the table of `ucm simulate table`),
 //! and the stiffness rule of `ucm_robots::tuning` is applied on top by callers that know the
