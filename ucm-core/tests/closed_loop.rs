@@ -994,3 +994,58 @@ fn a_state_of_another_controller_is_rejected() {
         Err(TickError::StateBuffers)
     );
 }
+
+/// `UmcParams::rfob_exogenous_acceleration`: on a free point mass following a constant
+/// reference acceleration, the RFOB with `β = 0.8` reads the `(1 − β) m a` the reference's
+/// inertial force leaves (0.2 · 0.5 kg · 2 m/s² = 0.2 N) as contact force; with the exogenous
+/// term it reads (close to) none, for the first-order and the second-order low-pass alike.
+#[test]
+fn rfob_exogenous_acceleration_removes_the_reference_inertial_force() {
+    let run = |exogenous: bool, order: usize| {
+        let mut p = UmcParams::new(1, 1);
+        // Gains of the arm rule's kind (low K and observers): the feedthrough `ρ (1 − β) m K`
+        // = 0.06 · 0.2 · 0.5 · 100 = 0.6 per unit stays below 1, and K g_σ < g_r²
+        // (rfob_wall).
+        p.force_source = ForceSource::ReactionObserver { bandwidth: 500.0 };
+        p.k = vec![100.0];
+        p.dob_bandwidth = vec![250.0];
+        p.sigma_bandwidth = vec![250.0];
+        p.rfob_exogenous_acceleration = exogenous;
+        p.rfob_filter_order = order;
+        let umc = Umc::new(JointSpace { dof: 1 }, ConstantInertia::diagonal(&[0.5]), p).unwrap();
+        let mut plant = PointMass::new(&[0.5], &[0.0]);
+        let mut state = umc.new_state();
+        let mut out = umc.new_output();
+        let a = 2.0;
+        let (mut sum, mut cnt) = (0.0, 0);
+        for k in 0..(0.3 / DT) as usize {
+            let t = k as f64 * DT;
+            let input = TickInput {
+                q: &plant.q,
+                qd: &plant.qd,
+                x_ref: &[0.5 * a * t * t],
+                xd_ref: &[a * t],
+                xdd_ref: &[a],
+                f_pos: &[2.0],
+                f_neg: &[-2.0],
+                force: None,
+                dt: DT,
+            };
+            umc.step(&mut state, &input, &mut out).unwrap();
+            assert_eq!(out.mode[0], AxisMode::Position, "t = {t}");
+            if t > 0.15 {
+                sum += out.force[0];
+                cnt += 1;
+            }
+            plant.advance(&out.torque, DT);
+        }
+        sum / cnt as f64
+    };
+    for order in [1, 2] {
+        let without = run(false, order);
+        let with = run(true, order);
+        println!("order {order}: mean F̂ {without:.4} N without, {with:.2e} N with");
+        assert!((without - 0.2).abs() < 0.02, "order {order}: {without}");
+        assert!(with.abs() < 0.005, "order {order}: {with}");
+    }
+}
