@@ -378,12 +378,28 @@ pub const RFOB_BANDWIDTH_RATE: f64 = 0.2;
 /// [`rfob_route`]).
 pub const RFOB_FILTER_ORDER: usize = 2;
 
+/// The rule's RFOB route widens the position band of rotation axes by this factor:
+/// `ρ_rot = 10 ρ`, `D_en,rot = D_en / 10` (so `α = ρ D_en = 1` is kept) ([`rfob_route`]).
+pub const RFOB_ROTATION_RHO_SCALE: f64 = 10.0;
+
 /// The rule's reaction-force-observer route (no F/T sensor), applied on top of
-/// [`for_chain`]'s parameters by a caller that selects the RFOB (`ucm simulate table
-/// --force-source rfob`): [`ucm_core::ForceSource::ReactionObserver`] at
-/// `g_r = min(0.2/Δt, 2500)` rad/s ([`RFOB_BANDWIDTH_RATE`]) with a second-order low-pass
-/// ([`RFOB_FILTER_ORDER`]) and the exogenous inertial force removed in full
-/// ([`ucm_core::UmcParams::rfob_exogenous_acceleration`]); `β` and everything else unchanged.
+/// [`for_chain`]'s parameters (made for the task rows `axes`) by a caller that selects the
+/// RFOB (`ucm simulate table --force-source rfob`): [`ucm_core::ForceSource::ReactionObserver`]
+/// at `g_r = min(0.2/Δt, 2500)` rad/s ([`RFOB_BANDWIDTH_RATE`]) with a second-order low-pass
+/// ([`RFOB_FILTER_ORDER`]), the exogenous inertial force removed in full
+/// ([`ucm_core::UmcParams::rfob_exogenous_acceleration`]), and on rotation axes `ρ` times
+/// [`RFOB_ROTATION_RHO_SCALE`] and `D_en` divided by it; `β` and everything else unchanged.
+///
+/// The rotation axes: their position band is `|s_i| < ρ_i F_ref,i`, ±0.05 rad/s with the
+/// rule's `ρ = 0.01` and the table task's 5 N·m. The impact on the table jolts the wrist out of
+/// it (with the sensor too: the UR5's `R_z` spends 148 ticks in force mode), and a rotation
+/// axis in force mode without a contact is then held there by the RFOB itself: the
+/// `(1 − β) A_n q̈` that `β` keeps reads the axis's own acceleration as the reaction it
+/// regulates, and the axis cycles between its two force modes (UR5 `R_z` 1 274 ticks, the
+/// wrist at ±0.3–0.7 rad/s; the normal force follows, RMS 11.2 %). Ten times the band
+/// (±0.5 rad/s) keeps the axes in position mode: UR5 pose 11.2 % → 1.49 % (×0.8: 11.2 % →
+/// 4.57 %); `ρ_rot = 0.03` leaves the UR5 at 6.9 % (×0.8) and `0.3` breaks the package's
+/// Panda at ×0.8 (`rule_sweep -- DIR --rfob --rho-rot R`).
 ///
 /// Why (measured on the table task, docs/bring-your-own-robot.md, "The RFOB on the table
 /// task"): at the DOB bandwidth `g_d = 0.05/Δt` the first-order RFOB lags the contact by
@@ -395,12 +411,18 @@ pub const RFOB_FILTER_ORDER: usize = 2;
 /// 1.2 at 300). The remaining error on the circle is the `(1 − β) A_n q̈` that `β = 0.8`
 /// keeps (β ≥ 0.9 makes the contact ring on the Panda at `A_n = A`), whose reference part the
 /// exogenous term removes (Panda 3.27 % → 2.52 %, ×0.8: 5.19 % → 3.92 %).
-pub fn rfob_route(p: &mut UmcParams) {
+pub fn rfob_route(p: &mut UmcParams, axes: &[Axis]) {
     p.force_source = ucm_core::ForceSource::ReactionObserver {
         bandwidth: (RFOB_BANDWIDTH_RATE / p.dt).min(2500.0),
     };
     p.rfob_filter_order = RFOB_FILTER_ORDER;
     p.rfob_exogenous_acceleration = true;
+    for (i, ax) in axes.iter().enumerate() {
+        if ax.row() >= 3 && i < p.rho.len() && i < p.d_en.len() {
+            p.rho[i] *= RFOB_ROTATION_RHO_SCALE;
+            p.d_en[i] /= RFOB_ROTATION_RHO_SCALE;
+        }
+    }
 }
 
 /// `UmcParams::for_chain(..)`: [`for_chain`] as an associated function of

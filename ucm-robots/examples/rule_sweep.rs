@@ -12,6 +12,7 @@
 //!   route, `ucm_kinematics::rfob_route`); `--rfob-bw G` instead an RFOB at `G` rad/s as
 //!   given (order 1, β 0.8, no exogenous term: `--rfob-bw 50` is the route before issue 13's
 //!   RFOB work), with `--order N`, `--beta B`, `--ff` (`rfob_exogenous_acceleration`);
+//!   `--rho-rot R` the rotation axes' `ρ` (and `D_en = 1/R`), overriding the route's;
 //!   `--counts C` encoder counts per revolution, `--vbw W` velocity-estimate bandwidth;
 //!   `--csv PREFIX` writes each run's record to `PREFIX_<arm>_<scale>.csv`;
 //!   `--limit R` a torque-rate limit, N·m/s;
@@ -212,6 +213,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             kv.join(" "),
             gsv.join(" ")
         );
+        if args.iter().any(|a| a == "--rfob") && arg(&args, "--rfob-bw").is_none() {
+            // The rule's RFOB route, here so that the flags below override it.
+            ucm_kinematics::rfob_route(&mut p, s.task.axes());
+        }
         if let Some(b) = arg(&args, "--rfob-bw") {
             p.force_source = ucm_core::ForceSource::ReactionObserver {
                 bandwidth: b.parse()?,
@@ -219,6 +224,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         if let Some(o) = arg(&args, "--order") {
             p.rfob_filter_order = o.parse()?;
+        }
+        if let Some(r) = arg(&args, "--rho-rot") {
+            // ρ (and D_en = 1/ρ, so α = ρ D_en = 1) on the rotation axes of a pose task, after
+            // the route.
+            let r: f64 = r.parse()?;
+            for i in 3..p.rho.len() {
+                p.rho[i] = r;
+                p.d_en[i] = 1.0 / r;
+            }
         }
         if args.iter().any(|a| a == "--ff") {
             p.rfob_exogenous_acceleration = true;

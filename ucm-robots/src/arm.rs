@@ -867,7 +867,7 @@ pub struct ArmOptions {
     /// Where the controller's contact force comes from. Default [`ForceFeed::Sensor`] (the F/T
     /// sensor at the tool); [`ForceFeed::Rfob`]: the UMC's reaction force observer, no sensor,
     /// as the gain rule's RFOB route sets it ([`ucm_kinematics::rfob_route`]: second order at
-    /// `0.2/Δt`, the exogenous inertial force removed) unless the scenario's parameters
+    /// `0.2/Δt`, the exogenous inertial force removed, a wider band on rotation axes) unless the scenario's parameters
     /// already name a `ForceSource::ReactionObserver`, which is then used as given; [`ForceFeed::Ideal`]:
     /// the exact contact force.
     pub force_source: ForceFeed,
@@ -1088,7 +1088,9 @@ impl ArmUmcController {
         match (opts.force_source, params.force_source) {
             // Parameters that already name an RFOB are used as given.
             (ForceFeed::Rfob, ForceSource::ReactionObserver { .. }) => {}
-            (ForceFeed::Rfob, ForceSource::Measured) => ucm_kinematics::rfob_route(&mut params),
+            (ForceFeed::Rfob, ForceSource::Measured) => {
+                ucm_kinematics::rfob_route(&mut params, s.task.axes())
+            }
             (ForceFeed::Ideal | ForceFeed::Sensor, _) => {
                 params.force_source = ForceSource::Measured
             }

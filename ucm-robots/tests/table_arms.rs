@@ -159,32 +159,28 @@ fn panda_table_with_the_franka_torque_rate_limit() {
 }
 
 /// Issue 13, item 2 with the RFOB (no F/T sensor; `ucm_kinematics::rfob_route`: second order
-/// at 0.2/Δt, the exogenous inertial force removed), where it is met: the Panda's pose and
-/// position tasks and the UR5's position task, ×1 and ×0.8. The UR5's pose task is not
-/// (11.2 %, docs/bring-your-own-robot.md, "The RFOB on the table task").
+/// at 0.2/Δt, the exogenous inertial force removed, the rotation axes' band widened): the
+/// Panda and the UR5, pose and position tasks, ×1 and ×0.8.
 #[test]
 fn shipped_arms_on_the_table_with_the_rfob() {
-    let [panda, ur5] = shipped();
-    for ((name, urdf, base, tip), task) in [
-        (panda, ArmTask::Pose),
-        (panda, ArmTask::Position),
-        (ur5, ArmTask::Position),
-    ] {
-        for inertia_scale in [1.0, 0.8] {
-            let c = Case {
-                task,
-                inertia_scale,
-                force: ForceFeed::Rfob,
-                ..POSE
-            };
-            let o = run_table(name, UrdfSource::Text(urdf.into()), base, tip, c);
-            assert_bounds(&format!("{name} rfob {} ×{inertia_scale}", task.name()), &o);
+    for (name, urdf, base, tip) in shipped() {
+        for task in [ArmTask::Pose, ArmTask::Position] {
+            for inertia_scale in [1.0, 0.8] {
+                let c = Case {
+                    task,
+                    inertia_scale,
+                    force: ForceFeed::Rfob,
+                    ..POSE
+                };
+                let o = run_table(name, UrdfSource::Text(urdf.into()), base, tip, c);
+                assert_bounds(&format!("{name} rfob {} ×{inertia_scale}", task.name()), &o);
+            }
         }
     }
 }
 
 /// Issue 13, item 8 with the RFOB: the Panda's torque-rate p99 without a limit is within
-/// libfranka's 1000 N·m/s (516 N·m/s measured; 918 with the first-order RFOB at `g_d`, which
+/// libfranka's 1000 N·m/s (543 N·m/s measured; 918 with the first-order RFOB at `g_d`, which
 /// missed the force bound).
 #[test]
 fn panda_rfob_torque_rate_without_a_limit() {
@@ -291,11 +287,10 @@ fn example_robot_data_arms_on_the_table() {
     }
 }
 
-/// The RFOB on the example-robot-data arms where the bounds are met (×1 and ×0.8): the
-/// position task on the Kinova Jaco 2, the UR3, the package's Panda and the SO-100, and the
-/// package's Panda's pose task. Missed, with numbers in docs/bring-your-own-robot.md: the pose
-/// task on the Jaco 2 (×0.8), UR3, UR10; the UR10's position task at ×0.8; the Z1 and the
-/// xArm7 (URDF Coulomb friction) on both tasks.
+/// The RFOB on the example-robot-data arms where the bounds are met (×1 and ×0.8): the pose
+/// and the position task on the Kinova Jaco 2, the UR3 and the package's Panda, the position
+/// task on the SO-100. Missed, with numbers in docs/bring-your-own-robot.md: the UR10 at ×0.8
+/// (both tasks); the Z1 and the xArm7 (URDF Coulomb friction) on both tasks.
 #[test]
 fn example_robot_data_arms_on_the_table_with_the_rfob() {
     let dir = match example_robot_data() {
@@ -306,6 +301,20 @@ fn example_robot_data_arms_on_the_table_with_the_rfob() {
         }
     };
     for (name, file, base, tip, task) in [
+        (
+            "kinova_jaco2",
+            "kinova_description/robots/kinova.urdf",
+            "j2s6s200_link_base",
+            "j2s6s200_end_effector",
+            ArmTask::Pose,
+        ),
+        (
+            "ur3",
+            "ur_description/urdf/ur3_robot.urdf",
+            "base_link",
+            "tool0",
+            ArmTask::Pose,
+        ),
         (
             "kinova_jaco2",
             "kinova_description/robots/kinova.urdf",
