@@ -88,10 +88,14 @@
 //!    (0.51 kN·m/s). The reference's acceleration, which `β = 0.8` would leave in the
 //!    estimate as `(1 − β) Jᵀ Λ ẍ_ref` and which leaks into the normal force on the circle,
 //!    has no path from the law's output and is removed (Panda 3.27 % → 2.52 %, ×0.8 5.19 % →
-//!    3.92 %). Met on the Panda's pose and position tasks and the UR5's position task at ×1
-//!    and ×0.8 (`ucm-robots/tests/table_arms.rs`); not met on the UR arms' pose task, the
-//!    friction arms (Z1, xArm7) and under a 1 000 N·m/s torque-rate limit: the tables of
-//!    docs/bring-your-own-robot.md, "The RFOB on the table task" (`rule_sweep -- DIR --rfob`).
+//!    3.92 %). On rotation axes the route widens the position band ten times
+//!    ([`RFOB_ROTATION_RHO_SCALE`]): a free rotation axis the impact jolts into force mode is
+//!    otherwise held there by the RFOB's `(1 − β) A_n q̈` (UR5 pose 11.2 % → 1.49 %). Met on
+//!    the Panda and the UR5 (pose and position) at ×1 and ×0.8 and on the package's Jaco 2,
+//!    UR3, Panda and SO-100 (`ucm-robots/tests/table_arms.rs`); not met on the UR10 at ×0.8,
+//!    the friction arms (Z1, xArm7) and under a 1 000 N·m/s torque-rate limit (Panda 8.1 %):
+//!    the tables of docs/bring-your-own-robot.md, "The RFOB on the table task"
+//!    (`rule_sweep -- DIR --rfob`).
 //!
 //! The contact side is fixed, not derived: `ρ D_en = 1` (α = 1 in both modes, (15)) with
 //! `D_en` = [`DEFAULT_ENVIRONMENT_DAMPING`] (100 N·s/m, the table of `ucm simulate table`),
