@@ -77,6 +77,26 @@
 //!    switches with the true velocity, the model with the lagging, noisy estimate, and a
 //!    viscous term fed forward through that lag removes damping from the loop.
 //!
+//! 5. **Without an F/T sensor** (the reaction force observer), [`rfob_route`] on top of these
+//!    parameters: the RFOB at `g_r = 0.2/Δt` ([`RFOB_BANDWIDTH_RATE`]) with a second-order
+//!    low-pass ([`RFOB_FILTER_ORDER`], `UmcParams::rfob_filter_order`) and the exogenous
+//!    inertial force removed in full (`UmcParams::rfob_exogenous_acceleration`). The RFOB at
+//!    the DOB's `g_0` lags the contact by 20 ms and the contact rings (Panda, table task:
+//!    force RMS 28.9 %, unchanged with the encoder quantization off, so lag and not noise); a
+//!    first-order RFOB fast enough (2.5 % at 200 rad/s) passes the twice-differenced encoder
+//!    noise as `g_r A_n q̇_noise` (torque-rate p99 4.6 kN·m/s), the second order rolls it off
+//!    (0.51 kN·m/s). The reference's acceleration, which `β = 0.8` would leave in the
+//!    estimate as `(1 − β) Jᵀ Λ ẍ_ref` and which leaks into the normal force on the circle,
+//!    has no path from the law's output and is removed (Panda 3.27 % → 2.52 %, ×0.8 5.19 % →
+//!    3.92 %). On rotation axes the route widens the position band ten times
+//!    ([`RFOB_ROTATION_RHO_SCALE`]): a free rotation axis the impact jolts into force mode is
+//!    otherwise held there by the RFOB's `(1 − β) A_n q̈` (UR5 pose 11.2 % → 1.49 %). Met on
+//!    the Panda and the UR5 (pose and position) at ×1 and ×0.8 and on the package's Jaco 2,
+//!    UR3, Panda and SO-100 (`ucm-robots/tests/table_arms.rs`); not met on the UR10 at ×0.8,
+//!    the friction arms (Z1, xArm7) and under a 1 000 N·m/s torque-rate limit (Panda 8.1 %):
+//!    the tables of docs/bring-your-own-robot.md, "The RFOB on the table task"
+//!    (`rule_sweep -- DIR --rfob`).
+//!
 //! The contact side is fixed, not derived: `ρ D_en = 1` (α = 1 in both modes, (15)) with
 //! `D_en` = [`DEFAULT_ENVIRONMENT_DAMPING`] (100 N·s/m, the table of `ucm simulate table`),
 //! and the stiffness rule of `ucm_robots::tuning` is applied on top by callers that know the
@@ -353,6 +373,60 @@ pub fn for_chain(
         friction_force,
         warnings,
     })
+}
+
+/// The RFOB bandwidth of the rule as a fraction of the control rate: `g_r = 0.2/Δt`
+/// (200 rad/s at 1 kHz), at most 2500 rad/s ([`rfob_route`]).
+pub const RFOB_BANDWIDTH_RATE: f64 = 0.2;
+/// The order of the rule's RFOB low-pass ([`ucm_core::UmcParams::rfob_filter_order`],
+/// [`rfob_route`]).
+pub const RFOB_FILTER_ORDER: usize = 2;
+
+/// The rule's RFOB route widens the position band of rotation axes by this factor:
+/// `ρ_rot = 10 ρ`, `D_en,rot = D_en / 10` (so `α = ρ D_en = 1` is kept) ([`rfob_route`]).
+pub const RFOB_ROTATION_RHO_SCALE: f64 = 10.0;
+
+/// The rule's reaction-force-observer route (no F/T sensor), applied on top of
+/// [`for_chain`]'s parameters (made for the task rows `axes`) by a caller that selects the
+/// RFOB (`ucm simulate table --force-source rfob`): [`ucm_core::ForceSource::ReactionObserver`]
+/// at `g_r = min(0.2/Δt, 2500)` rad/s ([`RFOB_BANDWIDTH_RATE`]) with a second-order low-pass
+/// ([`RFOB_FILTER_ORDER`]), the exogenous inertial force removed in full
+/// ([`ucm_core::UmcParams::rfob_exogenous_acceleration`]), and on rotation axes `ρ` times
+/// [`RFOB_ROTATION_RHO_SCALE`] and `D_en` divided by it; `β` and everything else unchanged.
+///
+/// The rotation axes: their position band is `|s_i| < ρ_i F_ref,i`, ±0.05 rad/s with the
+/// rule's `ρ = 0.01` and the table task's 5 N·m. The impact on the table jolts the wrist out of
+/// it (with the sensor too: the UR5's `R_z` spends 148 ticks in force mode), and a rotation
+/// axis in force mode without a contact is then held there by the RFOB itself: the
+/// `(1 − β) A_n q̈` that `β` keeps reads the axis's own acceleration as the reaction it
+/// regulates, and the axis cycles between its two force modes (UR5 `R_z` 1 274 ticks, the
+/// wrist at ±0.3–0.7 rad/s; the normal force follows, RMS 11.2 %). Ten times the band
+/// (±0.5 rad/s) keeps the axes in position mode: UR5 pose 11.2 % → 1.49 % (×0.8: 11.2 % →
+/// 4.57 %); `ρ_rot = 0.03` leaves the UR5 at 6.9 % (×0.8) and `0.3` breaks the package's
+/// Panda at ×0.8 (`rule_sweep -- DIR --rfob --rho-rot R`).
+///
+/// Why (measured on the table task, docs/bring-your-own-robot.md, "The RFOB on the table
+/// task"): at the DOB bandwidth `g_d = 0.05/Δt` the first-order RFOB lags the contact by
+/// 20 ms and the Panda's contact rings (force RMS 28.9 %); the error does not move with the
+/// encoder quantization (29.0 % with a 2⁵² count encoder) but drops with the bandwidth (first
+/// order: 3.4 % at 100 rad/s, 2.5 % at 200), which a first-order filter pays with the
+/// differenced velocity noise `g_r A_n q̇_noise` in the torque (p99 2.1 and 4.6 kN·m/s). The
+/// second order rolls that noise off as `g_r²/ω` above `g_r` (p99 0.51 kN·m/s at 200 rad/s,
+/// 1.2 at 300). The remaining error on the circle is the `(1 − β) A_n q̈` that `β = 0.8`
+/// keeps (β ≥ 0.9 makes the contact ring on the Panda at `A_n = A`), whose reference part the
+/// exogenous term removes (Panda 3.27 % → 2.52 %, ×0.8: 5.19 % → 3.92 %).
+pub fn rfob_route(p: &mut UmcParams, axes: &[Axis]) {
+    p.force_source = ucm_core::ForceSource::ReactionObserver {
+        bandwidth: (RFOB_BANDWIDTH_RATE / p.dt).min(2500.0),
+    };
+    p.rfob_filter_order = RFOB_FILTER_ORDER;
+    p.rfob_exogenous_acceleration = true;
+    for (i, ax) in axes.iter().enumerate() {
+        if ax.row() >= 3 && i < p.rho.len() && i < p.d_en.len() {
+            p.rho[i] *= RFOB_ROTATION_RHO_SCALE;
+            p.d_en[i] /= RFOB_ROTATION_RHO_SCALE;
+        }
+    }
 }
 
 /// `UmcParams::for_chain(..)`: [`for_chain`] as an associated function of
