@@ -6,7 +6,10 @@ use alloc::vec::Vec;
 use nalgebra::DMatrix;
 
 use crate::error::{InputField, ParamError, TickError};
-use crate::linalg::{cholesky_in_place, cholesky_solve_in_place, copy, first_non_finite, mat_vec};
+use crate::linalg::{
+    cholesky_in_place, cholesky_solve_in_place, copy, first_non_finite, mat_tr_vec_impl,
+    mat_vec_impl,
+};
 use crate::params::{Discretization, ForceSource, TaskAlpha, UmcParams, VelocitySource};
 use crate::plugin::{Kinematics, KinematicsDims, NominalInertia, TorqueModel};
 use crate::stages::{self, InertiaFactor};
@@ -512,64 +515,57 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         input: &TickInput<'_>,
         out: &mut TickOutput,
     ) -> Result<(), TickError> {
+        // The tick compiled for the (task, joint) shapes of the shipped robots (those of
+        // `linalg`'s fixed sizes), so that every loop has a literal length; any other shape
+        // runs the same body with the sizes as variables. Bitwise the same operations.
+        match (self.dims.task, self.dims.dof) {
+            (2, 2) => self.step_sized(state, input, out, 2, 2),
+            (3, 6) => self.step_sized(state, input, out, 6, 3),
+            (3, 7) => self.step_sized(state, input, out, 7, 3),
+            (6, 6) => self.step_sized(state, input, out, 6, 6),
+            (6, 7) => self.step_sized(state, input, out, 7, 6),
+            (m, n) => self.step_sized(state, input, out, n, m),
+        }
+    }
+
+    /// [`step`](Umc::step) for `n` joints and `m` task axis (`self.dims`).
+    #[inline(always)]
+    fn step_sized(
+        &self,
+        state: &mut UmcState<K, I, M>,
+        input: &TickInput<'_>,
+        out: &mut TickOutput,
+        n: usize,
+        m: usize,
+    ) -> Result<(), TickError> {
         if !self.state_fits(state) {
             out.torque.fill(0.0);
             return Err(TickError::StateBuffers);
         }
-        if let Err(e) = self.check(input, out) {
-            state.synced = false;
-            self.safe_torque(state, input.q, input.qd, out);
-            return Err(e);
+        if !self.input_ok(input, out, n, m) {
+            // `input_ok` is `check(..).is_ok()`; `check` names the first fault.
+            if let Err(e) = self.check(input, out) {
+                return self.reject(state, input, out, e);
+            }
         }
-        copy(&mut state.t_dis_hold, &state.t_dis_hat);
-        copy(&mut state.t_ext_hold, &state.t_ext_hat);
-        copy(&mut state.sigma_hold, &state.sigma_dis_hat);
-        copy(&mut state.torque_hold, &state.torque_prev);
-        copy(&mut state.c_hat_hold, &state.c_hat);
-        match self.tick(state, input, out) {
+        let st = &mut *state;
+        let sig = self.sigma_len();
+        st.t_dis_hold[..n].copy_from_slice(&st.t_dis_hat[..n]);
+        st.t_ext_hold[..n].copy_from_slice(&st.t_ext_hat[..n]);
+        st.sigma_hold[..sig].copy_from_slice(&st.sigma_dis_hat[..sig]);
+        st.torque_hold[..n].copy_from_slice(&st.torque_prev[..n]);
+        st.c_hat_hold[..n].copy_from_slice(&st.c_hat[..n]);
+        match self.tick(state, input, out, n, m) {
             Ok(()) => {
-                if out.torque.iter().all(|t| t.is_finite()) {
+                // `t · 0` is ±0 for a finite `t`, NaN otherwise (`linalg::first_non_finite`).
+                let mut acc = 0.0;
+                for t in &out.torque[..n] {
+                    acc += t * 0.0;
+                }
+                if acc == 0.0 {
                     Ok(())
                 } else {
-                    // Hold the estimates of the last good tick, as after any other fault:
-                    // the overflow came from this tick's inputs, not from the estimates.
-                    let st = &mut *state;
-                    st.t_dis_hat.copy_from_slice(&st.t_dis_hold);
-                    st.t_ext_hat.copy_from_slice(&st.t_ext_hold);
-                    st.sigma_dis_hat.copy_from_slice(&st.sigma_hold);
-                    st.torque_prev.copy_from_slice(&st.torque_hold);
-                    st.c_hat.copy_from_slice(&st.c_hat_hold);
-                    st.synced = false;
-                    for i in 0..st.k_hat.len() {
-                        let vals = [
-                            st.x_int[i],
-                            st.x_lp[i],
-                            st.f_lp[i],
-                            st.fx_avg[i],
-                            st.ff_avg[i],
-                            st.xx_avg[i],
-                            st.k_hat[i],
-                            st.xd_lp[i],
-                            st.xd_diff[i],
-                        ];
-                        if !vals.iter().all(|v| v.is_finite()) {
-                            for v in [
-                                &mut st.x_int,
-                                &mut st.x_lp,
-                                &mut st.f_lp,
-                                &mut st.fx_avg,
-                                &mut st.ff_avg,
-                                &mut st.xx_avg,
-                                &mut st.k_hat,
-                                &mut st.xd_lp,
-                                &mut st.xd_diff,
-                            ] {
-                                v[i] = 0.0;
-                            }
-                        }
-                    }
-                    self.safe_torque(state, input.q, input.qd, out);
-                    Err(TickError::Numerical)
+                    self.numerical_fault(state, input, out)
                 }
             }
             Err(e) => {
@@ -578,6 +574,131 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 Err(e)
             }
         }
+    }
+
+    /// A tick that failed before it started (bad input, error `e`): the safe torque.
+    #[cold]
+    #[inline(never)]
+    fn reject(
+        &self,
+        state: &mut UmcState<K, I, M>,
+        input: &TickInput<'_>,
+        out: &mut TickOutput,
+        e: TickError,
+    ) -> Result<(), TickError> {
+        state.synced = false;
+        self.safe_torque(state, input.q, input.qd, out);
+        Err(e)
+    }
+
+    /// A tick whose torque overflowed: the estimates of the last good tick restored.
+    #[cold]
+    #[inline(never)]
+    fn numerical_fault(
+        &self,
+        state: &mut UmcState<K, I, M>,
+        input: &TickInput<'_>,
+        out: &mut TickOutput,
+    ) -> Result<(), TickError> {
+        // Hold the estimates of the last good tick, as after any other fault:
+        // the overflow came from this tick's inputs, not from the estimates.
+        let st = &mut *state;
+        st.t_dis_hat.copy_from_slice(&st.t_dis_hold);
+        st.t_ext_hat.copy_from_slice(&st.t_ext_hold);
+        st.sigma_dis_hat.copy_from_slice(&st.sigma_hold);
+        st.torque_prev.copy_from_slice(&st.torque_hold);
+        st.c_hat.copy_from_slice(&st.c_hat_hold);
+        st.synced = false;
+        for i in 0..st.k_hat.len() {
+            let vals = [
+                st.x_int[i],
+                st.x_lp[i],
+                st.f_lp[i],
+                st.fx_avg[i],
+                st.ff_avg[i],
+                st.xx_avg[i],
+                st.k_hat[i],
+                st.xd_lp[i],
+                st.xd_diff[i],
+            ];
+            if !vals.iter().all(|v| v.is_finite()) {
+                for v in [
+                    &mut st.x_int,
+                    &mut st.x_lp,
+                    &mut st.f_lp,
+                    &mut st.fx_avg,
+                    &mut st.ff_avg,
+                    &mut st.xx_avg,
+                    &mut st.k_hat,
+                    &mut st.xd_lp,
+                    &mut st.xd_diff,
+                ] {
+                    v[i] = 0.0;
+                }
+            }
+        }
+        self.safe_torque(state, input.q, input.qd, out);
+        Err(TickError::Numerical)
+    }
+
+    /// `true` exactly when [`check`](Umc::check) accepts the tick: every length, finiteness,
+    /// sign and period condition of `check` in one pass without early exits (finiteness as
+    /// one multiply-add per entry, [`first_non_finite`]'s test).
+    #[inline(always)]
+    fn input_ok(&self, input: &TickInput<'_>, out: &TickOutput, n: usize, m: usize) -> bool {
+        let coords = self.dims.coords;
+        let sig = self.sigma_len();
+        let mut ok = out.torque.len() == n
+            && out.x.len() == coords
+            && (out.e.len() == m)
+                & (out.xd.len() == m)
+                & (out.s.len() == m)
+                & (out.eta.len() == m)
+                & (out.sigma_x.len() == m)
+                & (out.alpha.len() == m)
+                & (out.force.len() == m)
+                & (out.xdd_des.len() == m)
+                & (out.mode.len() == m)
+                & (out.sigma_q.len() == n)
+                & (out.t_dis_hat.len() == n)
+                & (out.qdd_des.len() == n)
+                & (out.sigma_dis_hat.len() == sig)
+            && (input.q.len() == n)
+                & (input.qd.len() == n)
+                & (input.x_ref.len() == coords)
+                & (input.xd_ref.len() == m)
+                & (input.xdd_ref.len() == m)
+                & (input.f_pos.len() == m)
+                & (input.f_neg.len() == m);
+        if !ok {
+            return false;
+        }
+        let mut acc = 0.0;
+        for v in [&input.q[..n], &input.qd[..n], &input.x_ref[..coords]] {
+            for x in v {
+                acc += x * 0.0;
+            }
+        }
+        let (f_pos, f_neg) = (&input.f_pos[..m], &input.f_neg[..m]);
+        for v in [&input.xd_ref[..m], &input.xdd_ref[..m], f_pos, f_neg] {
+            for x in v {
+                acc += x * 0.0;
+            }
+        }
+        for (p, q) in f_pos.iter().zip(f_neg) {
+            ok &= (*p > 0.0) & (*q < 0.0);
+        }
+        match (self.params.force_source, input.force) {
+            (ForceSource::Measured, Some(f)) if f.len() == m => {
+                for x in &f[..m] {
+                    acc += x * 0.0;
+                }
+            }
+            (ForceSource::ReactionObserver { .. }, None) => {}
+            _ => return false,
+        }
+        // A NaN period fails `dt > 0`, an infinite one `dt <= MAX`.
+        ok & (acc == 0.0) & (input.dt > 0.0) & (input.dt <= f64::MAX)
     }
 
     fn check(&self, input: &TickInput<'_>, out: &TickOutput) -> Result<(), TickError> {
@@ -732,10 +853,10 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         }
     }
 
+    /// The filter poles for the period `dt` (recomputed only when it changes).
+    #[cold]
+    #[inline(never)]
     fn update_coefficients(&self, st: &mut UmcState<K, I, M>, dt: f64) {
-        if st.coeff_dt == dt {
-            return;
-        }
         st.coeff_dt = dt;
         let p = &self.params;
         let pole = |g: f64| match p.discretization {
@@ -766,27 +887,33 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         }
     }
 
-    /// The tick, stage by stage ([`crate::stages`]); equation numbers are the paper's.
+    /// The tick, stage by stage ([`crate::stages`]); equation numbers are the paper's. `n`
+    /// and `m` are `self.dims`' joints and task axes (literals for the shapes of
+    /// [`step`](Umc::step)); every buffer is cut to them once.
+    #[inline(always)]
     fn tick(
         &self,
         st: &mut UmcState<K, I, M>,
         input: &TickInput<'_>,
         out: &mut TickOutput,
+        n: usize,
+        m: usize,
     ) -> Result<(), TickError> {
-        let KinematicsDims {
-            dof: n, task: m, ..
-        } = self.dims;
         let p = &self.params;
         let dt = input.dt;
-        self.update_coefficients(st, dt);
+        if st.coeff_dt != dt {
+            self.update_coefficients(st, dt);
+        }
         let lambda2 = p.singularity_damping * p.singularity_damping;
+        let (q, qd) = (&input.q[..n], &input.qd[..n]);
 
         // Kinematics: x(q), J(q), e = x ⊖ x_ref (26), ẋ = J q̇.
         self.kin
-            .forward(&mut st.kin_scratch, input.q, &mut out.x, &mut st.jac)
+            .forward(&mut st.kin_scratch, q, &mut out.x, &mut st.jac)
             .map_err(TickError::Kinematics)?;
         self.kin.task_error(&out.x, input.x_ref, &mut out.e);
-        stages::task_velocity(&st.jac, input.qd, &mut out.xd);
+        // stages::task_velocity
+        mat_vec_impl(st.jac.as_slice(), m, n, qd, &mut out.xd[..m]);
 
         // Nominal inertia A_n(q), factored (once if it is constant).
         if !(self.inertia.is_constant() && st.inertia.is_factored()) {
@@ -800,7 +927,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 }
             } else {
                 self.inertia
-                    .inertia(&mut st.inertia_scratch, input.q, st.inertia.matrix_mut());
+                    .inertia(&mut st.inertia_scratch, q, st.inertia.matrix_mut());
             }
             if !st.inertia.factor() {
                 return Err(TickError::Inertia);
@@ -815,19 +942,25 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         if advance {
             // DOB (3) and the reaction force observer, on the acceleration measured over the
             // last period and the torque that produced it.
-            stages::measured_acceleration(input.qd, &st.qd_prev, dt, &mut st.qdd_meas);
-            st.inertia.mul(&st.qdd_meas, &mut st.tmp_n);
+            stages::measured_acceleration(qd, &st.qd_prev[..n], dt, &mut st.qdd_meas[..n]);
+            st.inertia
+                .mul_sized(&st.qdd_meas[..n], &mut st.tmp_n[..n], n);
             let velocity_pole = match p.velocity_source {
                 VelocitySource::Exact => None,
                 VelocitySource::FilteredDifference { .. } => Some(st.a_vel),
             };
             stages::torque_reference(
                 velocity_pole,
-                &st.torque_prev,
-                &st.torque_prev2,
-                &mut st.torque_ref,
+                &st.torque_prev[..n],
+                &st.torque_prev2[..n],
+                &mut st.torque_ref[..n],
             );
-            stages::dob(&st.a_dob, &st.torque_ref, &st.tmp_n, &mut st.t_dis_hat);
+            stages::dob(
+                &st.a_dob[..n],
+                &st.torque_ref[..n],
+                &st.tmp_n[..n],
+                &mut st.t_dis_hat[..n],
+            );
             if let ForceSource::ReactionObserver { .. } = p.force_source {
                 let model = st.has_model
                     && self.model.model_torque(
@@ -837,8 +970,8 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                         &mut st.model_buf,
                     );
                 // The RFOB removes the fraction β of A_n q̈ (UmcParams::rfob_inertia_fraction).
-                for i in 0..st.tmp_n2.len() {
-                    st.tmp_n2[i] = p.rfob_inertia_fraction * st.tmp_n[i];
+                for (b, a) in st.tmp_n2[..n].iter_mut().zip(&st.tmp_n[..n]) {
+                    *b = p.rfob_inertia_fraction * a;
                 }
                 stages::reaction_observer(
                     st.a_rfob,
@@ -850,22 +983,30 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             }
         } else {
             // (Re)start the filtered torque from the torque held so far.
-            st.torque_ref.copy_from_slice(&st.torque_prev);
+            st.torque_ref[..n].copy_from_slice(&st.torque_prev[..n]);
         }
 
         // Contact force in task space: measured, or F̂ = (J Jᵀ + λ²I)⁻¹ J T̂_e, with T̂_e
         // corrected by the learned Coulomb friction (FrictionAdaptation).
         match input.force {
-            Some(f) => copy(&mut out.force, f),
+            Some(f) => out.force[..m].copy_from_slice(&f[..m]),
             None => {
                 self.rfob_friction(st, input, &out.force, advance, dt);
-                stages::task_force(&st.jac, &st.t_ext_corr, lambda2, &mut st.jj, &mut out.force)
-                    .map_err(TickError::Kinematics)?
+                stages::task_force_sized(
+                    st.jac.as_slice(),
+                    &st.t_ext_corr[..n],
+                    lambda2,
+                    st.jj.as_mut_slice(),
+                    &mut out.force[..m],
+                    m,
+                    n,
+                )
+                .map_err(TickError::Kinematics)?
             }
         }
 
         // Attraction force (27)-(28), loop gain (15); σ^q = Jᵀ σ^x (29).
-        stages::attraction_force(
+        stages::attraction_force_sized(
             p,
             input.xd_ref,
             input.f_pos,
@@ -873,63 +1014,76 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             &st.offset,
             &st.delta_dot,
             out,
+            m,
         );
         if p.stiffness.enabled && p.task_alpha == TaskAlpha::Consistent {
             self.stiffness_schedule(st, input, advance, dt, out);
         }
-        stages::transpose_map(&st.jac, &out.sigma_x, &mut out.sigma_q);
+        // stages::transpose_map
+        mat_tr_vec_impl(
+            st.jac.as_slice(),
+            m,
+            n,
+            &out.sigma_x[..m],
+            &mut out.sigma_q[..n],
+        );
 
         // σ-observer (21) and law (22), then the joint acceleration q̈_des.
         match p.task_alpha {
             TaskAlpha::PaperLiteral => self.sigma_per_joint(st, advance, dt, out)?,
             TaskAlpha::Consistent => {
-                self.sigma_per_task_axis(st, input, advance, dt, out);
+                self.sigma_per_task_axis(st, input, advance, dt, out, m);
                 // q̈_des = J# ẍ_des + N q̈_0, J# = A⁻¹Jᵀ(J A⁻¹ Jᵀ + λ²I)⁻¹.
-                stages::consistent_inverse_factored(
-                    &st.jac,
+                stages::consistent_inverse_factored_sized(
+                    st.jac.as_slice(),
                     &st.inertia,
                     lambda2,
-                    &mut st.y,
-                    &mut st.mm,
+                    st.y.as_mut_slice(),
+                    st.mm.as_mut_slice(),
+                    m,
+                    n,
                 )
                 .map_err(TickError::Kinematics)?;
                 let posture = if n > m {
                     let ns = &p.null_space;
-                    for i in 0..n {
-                        st.tmp_n[i] =
-                            -ns.stiffness * (input.q[i] - st.posture[i]) - ns.damping * input.qd[i];
+                    let posture = &st.posture[..n];
+                    for (((t, x), p0), v) in st.tmp_n[..n].iter_mut().zip(q).zip(posture).zip(qd) {
+                        *t = -ns.stiffness * (x - p0) - ns.damping * v;
                     }
-                    Some(&st.tmp_n[..])
+                    Some(&st.tmp_n[..n])
                 } else {
                     None
                 };
-                stages::resolve_factored(
-                    &st.jac,
+                stages::resolve_factored_sized(
+                    st.jac.as_slice(),
                     &st.inertia,
-                    &st.y,
-                    &st.mm,
-                    &out.xdd_des,
+                    st.y.as_slice(),
+                    st.mm.as_slice(),
+                    &out.xdd_des[..m],
                     posture,
-                    &mut st.tmp_m,
-                    &mut st.tmp_n2,
-                    &mut out.qdd_des,
+                    &mut st.tmp_m[..m],
+                    &mut st.tmp_n2[..n],
+                    &mut out.qdd_des[..n],
+                    m,
+                    n,
                 );
             }
         }
 
         // Input force (4): T = A_n q̈_des + T̂_dis, then the torque and torque-rate limits.
-        out.torque_saturated = stages::input_force(
+        out.torque_saturated = stages::input_force_sized(
             &st.inertia,
-            &out.qdd_des,
-            &st.t_dis_hat,
-            &p.torque_limit,
-            &p.torque_rate_limit,
-            &st.torque_prev,
+            &out.qdd_des[..n],
+            &st.t_dis_hat[..n],
+            &p.torque_limit[..n],
+            &p.torque_rate_limit[..n],
+            &st.torque_prev[..n],
             dt,
-            &mut out.torque,
+            &mut out.torque[..n],
+            n,
         );
 
-        self.remember(st, input, out);
+        self.remember(st, input, out, n, m);
         Ok(())
     }
 
@@ -1130,6 +1284,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
 
     /// [`TaskAlpha::Consistent`]: (16) fed forward, (21)-(22) per task axis with α^x, the
     /// anti-windup speed limit; writes `out.xdd_des`.
+    #[inline(always)]
     fn sigma_per_task_axis(
         &self,
         st: &mut UmcState<K, I, M>,
@@ -1137,100 +1292,111 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         advance: bool,
         dt: f64,
         out: &mut TickOutput,
+        m: usize,
     ) {
         let p = &self.params;
+        let mode = &out.mode[..m];
         stages::known_part(
-            &p.c,
-            &out.mode,
-            &out.xd,
-            input.xd_ref,
-            input.xdd_ref,
-            &st.delta_dot,
-            &mut st.known,
+            &p.c[..m],
+            mode,
+            &out.xd[..m],
+            &input.xd_ref[..m],
+            &input.xdd_ref[..m],
+            &st.delta_dot[..m],
+            &mut st.known[..m],
         );
-        for (i, a) in st.a_sigma.iter_mut().enumerate() {
-            *a = if out.mode[i].is_force() {
-                st.a_sigma_sat[i]
-            } else {
-                st.a_sigma_free[i]
-            };
+        let (free, sat) = (&st.a_sigma_free[..m], &st.a_sigma_sat[..m]);
+        for (((a, md), f), s) in st.a_sigma[..m].iter_mut().zip(mode).zip(free).zip(sat) {
+            *a = if md.is_force() { *s } else { *f };
         }
         if advance {
             stages::sigma_observer(
-                &st.a_sigma,
-                &out.alpha,
-                &st.u_prev,
-                Some(&st.known_prev),
-                &out.sigma_x,
-                &st.sigma_prev,
+                &st.a_sigma[..m],
+                &out.alpha[..m],
+                &st.u_prev[..m],
+                Some(&st.known_prev[..m]),
+                &out.sigma_x[..m],
+                &st.sigma_prev[..m],
                 dt,
-                &mut st.sigma_dis_hat,
+                &mut st.sigma_dis_hat[..m],
             );
         }
         stages::control_law(
             p.law,
-            &p.k,
-            &out.sigma_x,
-            &out.alpha,
-            Some(&st.known),
-            &st.sigma_dis_hat,
-            &mut out.xdd_des,
+            &p.k[..m],
+            &out.sigma_x[..m],
+            &out.alpha[..m],
+            Some(&st.known[..m]),
+            &st.sigma_dis_hat[..m],
+            &mut out.xdd_des[..m],
         );
         out.speed_limited = stages::saturated_speed_limit(
-            &p.anti_windup.saturated_speed_limit,
+            &p.anti_windup.saturated_speed_limit[..m],
             p.anti_windup.governor_bandwidth,
-            &out.mode,
-            &out.xd,
-            &mut out.xdd_des,
+            &out.mode[..m],
+            &out.xd[..m],
+            &mut out.xdd_des[..m],
         );
-        copy(&mut st.known_prev, &st.known);
-        copy(&mut st.sigma_prev, &out.sigma_x);
+        st.known_prev[..m].copy_from_slice(&st.known[..m]);
+        st.sigma_prev[..m].copy_from_slice(&out.sigma_x[..m]);
     }
 
     /// End of a good tick: the acceleration the σ-observer is fed next tick (anti-windup: the
     /// one the saturated torque produces, q̈ = A_n⁻¹(T_sat − T̂_dis)), the torques and velocity
     /// the DOB differentiates, the soft-start offset, the diagnostics.
-    fn remember(&self, st: &mut UmcState<K, I, M>, input: &TickInput<'_>, out: &mut TickOutput) {
+    #[inline(always)]
+    fn remember(
+        &self,
+        st: &mut UmcState<K, I, M>,
+        input: &TickInput<'_>,
+        out: &mut TickOutput,
+        n: usize,
+        m: usize,
+    ) {
         let p = &self.params;
-        let n = self.dims.dof;
         let lit = p.task_alpha == TaskAlpha::PaperLiteral;
         let applied = p.anti_windup.observe_applied_acceleration && out.torque_saturated;
+        let tmp = &mut st.tmp_n[..n];
         if applied {
-            for i in 0..n {
-                st.tmp_n[i] = out.torque[i] - st.t_dis_hat[i];
+            for ((t, u), d) in tmp.iter_mut().zip(&out.torque[..n]).zip(&st.t_dis_hat[..n]) {
+                *t = u - d;
             }
-            st.inertia.solve(&mut st.tmp_n);
+            st.inertia.solve_sized(tmp, n);
         } else {
-            copy(&mut st.tmp_n, &out.qdd_des);
+            tmp.copy_from_slice(&out.qdd_des[..n]);
         }
         if lit {
-            copy(&mut st.u_prev, &st.tmp_n);
+            st.u_prev[..n].copy_from_slice(tmp);
         } else if applied {
-            mat_vec(&st.jac, &st.tmp_n, &mut st.u_prev);
+            mat_vec_impl(st.jac.as_slice(), m, n, tmp, &mut st.u_prev[..m]);
         } else {
-            copy(&mut st.u_prev, &out.xdd_des);
+            st.u_prev[..m].copy_from_slice(&out.xdd_des[..m]);
         }
 
-        copy(&mut st.torque_prev2, &st.torque_prev);
-        copy(&mut st.torque_prev, &out.torque);
-        copy(&mut st.qd_prev, input.qd);
+        st.torque_prev2[..n].copy_from_slice(&st.torque_prev[..n]);
+        st.torque_prev[..n].copy_from_slice(&out.torque[..n]);
+        st.qd_prev[..n].copy_from_slice(&input.qd[..n]);
         // Soft start: δ̈ = −2ωδ̇ − ω²δ, |δ̇| ≤ v (semi-implicit Euler; ωΔt < 1 is validated).
         let w = p.soft_start_bandwidth;
         let dt = input.dt;
-        for i in 0..self.dims.task {
-            if st.offset[i] == 0.0 && st.delta_dot[i] == 0.0 {
+        let speed = &p.soft_start_speed[..m];
+        for ((offset, delta_dot), &v) in st.offset[..m]
+            .iter_mut()
+            .zip(&mut st.delta_dot[..m])
+            .zip(speed)
+        {
+            if *offset == 0.0 && *delta_dot == 0.0 {
                 continue;
             }
-            let v = p.soft_start_speed[i];
-            let acc = -2.0 * w * st.delta_dot[i] - w * w * st.offset[i];
-            st.delta_dot[i] = (st.delta_dot[i] + acc * dt).clamp(-v, v);
-            st.offset[i] += st.delta_dot[i] * dt;
-            if st.offset[i].abs() < 1e-12 && st.delta_dot[i].abs() < 1e-9 {
-                st.offset[i] = 0.0;
-                st.delta_dot[i] = 0.0;
+            let acc = -2.0 * w * *delta_dot - w * w * *offset;
+            *delta_dot = (*delta_dot + acc * dt).clamp(-v, v);
+            *offset += *delta_dot * dt;
+            if offset.abs() < 1e-12 && delta_dot.abs() < 1e-9 {
+                *offset = 0.0;
+                *delta_dot = 0.0;
             }
         }
-        if out.mode.iter().all(|m| !m.is_force()) {
+        if out.mode[..m].iter().all(|m| !m.is_force()) {
             st.free_time += dt;
             st.snap_time += dt;
             if st.snap_time >= p.rfob_friction.hold {
@@ -1249,8 +1415,9 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         }
         st.initialized = true;
         st.synced = true;
-        copy(&mut out.t_dis_hat, &st.t_dis_hat);
-        copy(&mut out.sigma_dis_hat, &st.sigma_dis_hat);
+        let sig = if lit { n } else { m };
+        out.t_dis_hat[..n].copy_from_slice(&st.t_dis_hat[..n]);
+        out.sigma_dis_hat[..sig].copy_from_slice(&st.sigma_dis_hat[..sig]);
     }
 }
 

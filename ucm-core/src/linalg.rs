@@ -65,7 +65,7 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
 }
 
 #[inline(always)]
-fn cholesky_impl(s: &mut [f64], n: usize) -> bool {
+pub(crate) fn cholesky_impl(s: &mut [f64], n: usize) -> bool {
     let s = &mut s[..n * n];
     for j in 0..n {
         // d = a_jj − Σ_k l_jk²
@@ -102,7 +102,7 @@ pub fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut [f64]) {
 }
 
 #[inline(always)]
-fn cholesky_solve_impl(s: &[f64], b: &mut [f64], n: usize) {
+pub(crate) fn cholesky_solve_impl(s: &[f64], b: &mut [f64], n: usize) {
     let s = &s[..n * n];
     let b = &mut b[..n];
     // Forward: L z = b.
@@ -147,7 +147,7 @@ pub(crate) fn cholesky_forward_impl(s: &[f64], b: &mut [f64], n: usize) {
 
 /// Solves `Lᵀ y = z` in place (`z` becomes `y`): the backward half of
 /// [`cholesky_solve_in_place`], the same operations in the same order.
-#[inline]
+#[cfg(test)]
 pub fn cholesky_backward_in_place(l: &DMatrix<f64>, b: &mut [f64]) {
     let n = l.nrows();
     let s = l.as_slice();
@@ -155,7 +155,7 @@ pub fn cholesky_backward_in_place(l: &DMatrix<f64>, b: &mut [f64]) {
 }
 
 #[inline(always)]
-fn cholesky_backward_impl(s: &[f64], b: &mut [f64], n: usize) {
+pub(crate) fn cholesky_backward_impl(s: &[f64], b: &mut [f64], n: usize) {
     let s = &s[..n * n];
     let b = &mut b[..n];
     for i in (0..n).rev() {
@@ -170,7 +170,7 @@ fn cholesky_backward_impl(s: &[f64], b: &mut [f64], n: usize) {
 /// The lower triangle (diagonal included) of `out = Wᵀ W + λ² I` for `W` (`n × m`): entry
 /// `(i, c)` is the dot product of columns `i` and `c` of `W` (contiguous in column-major
 /// storage), summed in the order of the rows. The strict upper triangle is not written.
-#[inline]
+#[cfg(test)]
 pub fn gram_tr_lower(w: &DMatrix<f64>, lambda2: f64, out: &mut DMatrix<f64>) {
     let (n, m) = w.shape();
     let sw = w.as_slice();
@@ -179,7 +179,7 @@ pub fn gram_tr_lower(w: &DMatrix<f64>, lambda2: f64, out: &mut DMatrix<f64>) {
 }
 
 #[inline(always)]
-fn gram_tr_lower_impl(sw: &[f64], m: usize, n: usize, lambda2: f64, so: &mut [f64]) {
+pub(crate) fn gram_tr_lower_impl(sw: &[f64], m: usize, n: usize, lambda2: f64, so: &mut [f64]) {
     let (sw, so) = (&sw[..m * n], &mut so[..m * m]);
     for c in 0..m {
         for i in c..m {
@@ -238,7 +238,7 @@ pub fn mat_vec(m: &DMatrix<f64>, v: &[f64], out: &mut [f64]) {
 }
 
 #[inline(always)]
-fn mat_vec_impl(s: &[f64], r: usize, c: usize, v: &[f64], out: &mut [f64]) {
+pub(crate) fn mat_vec_impl(s: &[f64], r: usize, c: usize, v: &[f64], out: &mut [f64]) {
     let (s, v, out) = (&s[..r * c], &v[..c], &mut out[..r]);
     for i in 0..r {
         let mut acc = 0.0;
@@ -258,7 +258,7 @@ pub fn mat_tr_vec(m: &DMatrix<f64>, v: &[f64], out: &mut [f64]) {
 }
 
 #[inline(always)]
-fn mat_tr_vec_impl(s: &[f64], r: usize, c: usize, v: &[f64], out: &mut [f64]) {
+pub(crate) fn mat_tr_vec_impl(s: &[f64], r: usize, c: usize, v: &[f64], out: &mut [f64]) {
     let (s, v, out) = (&s[..r * c], &v[..r], &mut out[..c]);
     for j in 0..c {
         let mut acc = 0.0;
@@ -289,7 +289,7 @@ pub fn gram_lower(
 }
 
 #[inline(always)]
-fn gram_lower_impl(
+pub(crate) fn gram_lower_impl(
     sa: &[f64],
     sb: Option<&[f64]>,
     m: usize,

@@ -21,8 +21,9 @@ use nalgebra::DMatrix;
 
 use crate::controller::{AxisMode, TickOutput};
 use crate::linalg::{
-    cholesky_backward_in_place, cholesky_forward_impl, cholesky_in_place, cholesky_solve_in_place,
-    copy, fixed_size2, gram_lower, gram_tr_lower, is_diagonal, mat_tr_vec, mat_vec,
+    cholesky_backward_impl, cholesky_forward_impl, cholesky_impl, cholesky_in_place,
+    cholesky_solve_impl, cholesky_solve_in_place, copy, fixed_size2, gram_lower, gram_lower_impl,
+    gram_tr_lower_impl, is_diagonal, mat_tr_vec, mat_vec, mat_vec_impl,
 };
 use crate::params::{ConvergenceLaw, UmcParams};
 use crate::plugin::KinematicsFault;
@@ -122,6 +123,28 @@ pub fn task_force(
     Ok(())
 }
 
+/// [`task_force`] on the column-major storage of `jac` (`m × n`) and `jj` (`m × m`), with
+/// the shape given (a literal in [`crate::Umc::step`]'s size-specialised tick): the same
+/// operations in the same order.
+#[inline(always)]
+pub(crate) fn task_force_sized(
+    js: &[f64],
+    t_ext_hat: &[f64],
+    lambda2: f64,
+    jjs: &mut [f64],
+    force: &mut [f64],
+    m: usize,
+    n: usize,
+) -> Result<(), KinematicsFault> {
+    gram_lower_impl(js, None, m, n, lambda2, jjs);
+    if !cholesky_impl(jjs, m) {
+        return Err(KinematicsFault::Singular);
+    }
+    mat_vec_impl(js, m, n, t_ext_hat, force);
+    cholesky_solve_impl(jjs, force, m);
+    Ok(())
+}
+
 /// The task velocity $\dot x = J\dot q$ (m/s, rad/s), from which $\dot e$ of (26) follows.
 #[inline]
 pub fn task_velocity(jac: &DMatrix<f64>, qd: &[f64], xd: &mut [f64]) {
@@ -157,8 +180,24 @@ pub fn attraction_force(
     delta_dot: &[f64],
     out: &mut TickOutput,
 ) {
-    // Every slice cut to the task length once, so that the loop has no bounds checks.
     let m = out.s.len();
+    attraction_force_sized(p, xd_ref, f_pos, f_neg, offset, delta_dot, out, m);
+}
+
+/// [`attraction_force`] for `m` task axes.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn attraction_force_sized(
+    p: &UmcParams,
+    xd_ref: &[f64],
+    f_pos: &[f64],
+    f_neg: &[f64],
+    offset: &[f64],
+    delta_dot: &[f64],
+    out: &mut TickOutput,
+    m: usize,
+) {
+    // Every slice cut to the task length once, so that the loop has no bounds checks.
     let (c, rho, d_en) = (&p.c[..m], &p.rho[..m], &p.d_en[..m]);
     let (xd_ref, f_pos, f_neg) = (&xd_ref[..m], &f_pos[..m], &f_neg[..m]);
     let (offset, delta_dot) = (&offset[..m], &delta_dot[..m]);
@@ -439,6 +478,33 @@ impl InertiaFactor {
         }
     }
 
+    /// [`solve`](InertiaFactor::solve) for `n` joints (`b` of length at least `n`).
+    #[inline(always)]
+    pub(crate) fn solve_sized(&self, b: &mut [f64], n: usize) {
+        let b = &mut b[..n];
+        if self.diagonal {
+            let d = &self.a_n.as_slice()[..n * n];
+            for (i, x) in b.iter_mut().enumerate() {
+                *x /= d[i * n + i];
+            }
+        } else {
+            cholesky_solve_impl(self.chol.as_slice(), b, n);
+        }
+    }
+
+    /// [`mul`](InertiaFactor::mul) for `n` joints.
+    #[inline(always)]
+    pub(crate) fn mul_sized(&self, v: &[f64], out: &mut [f64], n: usize) {
+        let a = &self.a_n.as_slice()[..n * n];
+        if self.diagonal && self.factored {
+            for (i, (o, x)) in out[..n].iter_mut().zip(&v[..n]).enumerate() {
+                *o = a[i * n + i] * x;
+            }
+        } else {
+            mat_vec_impl(a, n, n, v, out);
+        }
+    }
+
     #[inline]
     pub(crate) fn clear(&mut self) {
         self.a_n.fill(0.0);
@@ -463,17 +529,31 @@ pub fn consistent_inverse(
     mm: &mut DMatrix<f64>,
 ) -> Result<(), KinematicsFault> {
     let (m, n) = jac.shape();
-    let ys = y.as_mut_slice();
-    let js = jac.as_slice();
+    let (js, ys, mms) = (jac.as_slice(), y.as_mut_slice(), mm.as_mut_slice());
+    fixed_size2!(m, n, |m, n| consistent_inverse_sized(
+        js, inertia, lambda2, ys, mms, m, n
+    ))
+}
+
+/// [`consistent_inverse`] on the column-major storage of `J` (`m × n`), `Y` and `M`.
+#[inline(always)]
+fn consistent_inverse_sized(
+    js: &[f64],
+    inertia: &InertiaFactor,
+    lambda2: f64,
+    ys: &mut [f64],
+    mms: &mut [f64],
+    m: usize,
+    n: usize,
+) -> Result<(), KinematicsFault> {
     if inertia.diagonal {
-        let d = inertia.a_n.as_slice();
-        fixed_size2!(m, n, |m, n| y_diagonal(js, d, m, n, ys));
+        y_diagonal(js, inertia.a_n.as_slice(), m, n, ys);
     } else {
-        fixed_size2!(m, n, |m, n| y_cholesky(js, &inertia.chol, m, n, ys));
+        y_cholesky(js, inertia.chol.as_slice(), m, n, ys);
     }
     // M is symmetric and only its lower triangle is factored and read.
-    gram_lower(jac, Some(y), lambda2, mm);
-    if !cholesky_in_place(mm) {
+    gram_lower_impl(js, Some(ys), m, n, lambda2, mms);
+    if !cholesky_impl(mms, m) {
         return Err(KinematicsFault::Singular);
     }
     Ok(())
@@ -505,11 +585,11 @@ fn transpose_into(js: &[f64], m: usize, n: usize, out: &mut [f64]) {
 /// $Y = A_n^{-1}J^T$ with the Cholesky factor `chol` of $A_n$: column r of Y is
 /// $A_n^{-1}$ (row r of J)ᵀ, written and solved in place (Y and J are column-major).
 #[inline(always)]
-fn y_cholesky(js: &[f64], chol: &DMatrix<f64>, m: usize, n: usize, ys: &mut [f64]) {
+fn y_cholesky(js: &[f64], chol: &[f64], m: usize, n: usize, ys: &mut [f64]) {
     let ys = &mut ys[..m * n];
     transpose_into(js, m, n, ys);
     for col in ys.chunks_exact_mut(n) {
-        cholesky_solve_in_place(chol, col);
+        cholesky_solve_impl(chol, col, n);
     }
 }
 
@@ -533,15 +613,31 @@ pub fn consistent_inverse_factored(
     w: &mut DMatrix<f64>,
     mm: &mut DMatrix<f64>,
 ) -> Result<(), KinematicsFault> {
-    if !uses_w(inertia, jac.nrows()) {
-        return consistent_inverse(jac, inertia, lambda2, w, mm);
-    }
     let (m, n) = jac.shape();
-    let ws = w.as_mut_slice();
-    let js = jac.as_slice();
-    fixed_size2!(m, n, |m, n| w_cholesky(js, &inertia.chol, m, n, ws));
-    gram_tr_lower(w, lambda2, mm);
-    if !cholesky_in_place(mm) {
+    let (js, ws, mms) = (jac.as_slice(), w.as_mut_slice(), mm.as_mut_slice());
+    fixed_size2!(m, n, |m, n| consistent_inverse_factored_sized(
+        js, inertia, lambda2, ws, mms, m, n
+    ))
+}
+
+/// [`consistent_inverse_factored`] on the column-major storage of `J` (`m × n`), `W` and
+/// `M`, with the shape given (a literal in [`crate::Umc::step`]'s size-specialised tick).
+#[inline(always)]
+pub(crate) fn consistent_inverse_factored_sized(
+    js: &[f64],
+    inertia: &InertiaFactor,
+    lambda2: f64,
+    ws: &mut [f64],
+    mms: &mut [f64],
+    m: usize,
+    n: usize,
+) -> Result<(), KinematicsFault> {
+    if !uses_w(inertia, m) {
+        return consistent_inverse_sized(js, inertia, lambda2, ws, mms, m, n);
+    }
+    w_cholesky(js, inertia.chol.as_slice(), m, n, ws);
+    gram_tr_lower_impl(ws, m, n, lambda2, mms);
+    if !cholesky_impl(mms, m) {
         return Err(KinematicsFault::Singular);
     }
     Ok(())
@@ -556,11 +652,10 @@ fn uses_w(inertia: &InertiaFactor, m: usize) -> bool {
 
 /// $W = L^{-1}J^T$: column r of W is $L^{-1}$ (row r of J)ᵀ, written and solved in place.
 #[inline(always)]
-fn w_cholesky(js: &[f64], chol: &DMatrix<f64>, m: usize, n: usize, ws: &mut [f64]) {
+fn w_cholesky(js: &[f64], l: &[f64], m: usize, n: usize, ws: &mut [f64]) {
     let ws = &mut ws[..m * n];
     transpose_into(js, m, n, ws);
     // The body of `cholesky_forward_in_place` with `n` the caller's literal (no dispatch).
-    let l = chol.as_slice();
     for col in ws.chunks_exact_mut(n) {
         cholesky_forward_impl(l, col, n);
     }
@@ -583,27 +678,51 @@ pub fn resolve_factored(
     tmp_n: &mut [f64],
     qdd_des: &mut [f64],
 ) {
-    if !uses_w(inertia, jac.nrows()) {
-        resolve(jac, w, mm, xdd_des, qdd_0, tmp_m, tmp_n, qdd_des);
+    let (m, n) = jac.shape();
+    let (js, ws, mms) = (jac.as_slice(), w.as_slice(), mm.as_slice());
+    fixed_size2!(m, n, |m, n| resolve_factored_sized(
+        js, inertia, ws, mms, xdd_des, qdd_0, tmp_m, tmp_n, qdd_des, m, n
+    ));
+}
+
+/// [`resolve_factored`] on the column-major storage of `J` (`m × n`), `W` and `M`, with the
+/// shape given (a literal in [`crate::Umc::step`]'s size-specialised tick).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn resolve_factored_sized(
+    js: &[f64],
+    inertia: &InertiaFactor,
+    ws: &[f64],
+    mms: &[f64],
+    xdd_des: &[f64],
+    qdd_0: Option<&[f64]>,
+    tmp_m: &mut [f64],
+    tmp_n: &mut [f64],
+    qdd_des: &mut [f64],
+    m: usize,
+    n: usize,
+) {
+    if !uses_w(inertia, m) {
+        resolve_sized(js, ws, mms, xdd_des, qdd_0, tmp_m, tmp_n, qdd_des, m, n);
         return;
     }
-    let m = jac.nrows();
+    let chol = inertia.chol.as_slice();
     match qdd_0 {
         None => {
             tmp_m[..m].copy_from_slice(&xdd_des[..m]);
-            cholesky_solve_in_place(mm, tmp_m);
-            mat_vec(w, tmp_m, qdd_des);
-            cholesky_backward_in_place(&inertia.chol, qdd_des);
+            cholesky_solve_impl(mms, tmp_m, m);
+            mat_vec_impl(ws, n, m, tmp_m, qdd_des);
+            cholesky_backward_impl(chol, qdd_des, n);
         }
         Some(q0) => {
-            mat_vec(jac, q0, tmp_m);
-            for (t, x) in tmp_m[..m].iter_mut().zip(xdd_des) {
+            mat_vec_impl(js, m, n, q0, tmp_m);
+            for (t, x) in tmp_m[..m].iter_mut().zip(&xdd_des[..m]) {
                 *t = x - *t;
             }
-            cholesky_solve_in_place(mm, tmp_m);
-            mat_vec(w, tmp_m, tmp_n);
-            cholesky_backward_in_place(&inertia.chol, tmp_n);
-            for ((o, a), b) in qdd_des.iter_mut().zip(q0).zip(tmp_n.iter()) {
+            cholesky_solve_impl(mms, tmp_m, m);
+            mat_vec_impl(ws, n, m, tmp_m, tmp_n);
+            cholesky_backward_impl(chol, tmp_n, n);
+            for ((o, a), b) in qdd_des[..n].iter_mut().zip(&q0[..n]).zip(&tmp_n[..n]) {
                 *o = a + b;
             }
         }
@@ -637,22 +756,43 @@ pub fn resolve(
     tmp_n: &mut [f64],
     qdd_des: &mut [f64],
 ) {
-    let m = jac.nrows();
+    let (m, n) = jac.shape();
+    let (js, ys, mms) = (jac.as_slice(), y.as_slice(), mm.as_slice());
+    fixed_size2!(m, n, |m, n| resolve_sized(
+        js, ys, mms, xdd_des, qdd_0, tmp_m, tmp_n, qdd_des, m, n
+    ));
+}
+
+/// [`resolve`] on the column-major storage of `J` (`m × n`), `Y` and `M`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn resolve_sized(
+    js: &[f64],
+    ys: &[f64],
+    mms: &[f64],
+    xdd_des: &[f64],
+    qdd_0: Option<&[f64]>,
+    tmp_m: &mut [f64],
+    tmp_n: &mut [f64],
+    qdd_des: &mut [f64],
+    m: usize,
+    n: usize,
+) {
     match qdd_0 {
         None => {
             tmp_m[..m].copy_from_slice(&xdd_des[..m]);
-            cholesky_solve_in_place(mm, tmp_m);
-            mat_vec(y, tmp_m, qdd_des);
+            cholesky_solve_impl(mms, tmp_m, m);
+            mat_vec_impl(ys, n, m, tmp_m, qdd_des);
         }
         Some(q0) => {
             // One solve for both: q̈ = q̈₀ + Y M⁻¹ (ẍ − J q̈₀).
-            mat_vec(jac, q0, tmp_m);
-            for (t, x) in tmp_m[..m].iter_mut().zip(xdd_des) {
+            mat_vec_impl(js, m, n, q0, tmp_m);
+            for (t, x) in tmp_m[..m].iter_mut().zip(&xdd_des[..m]) {
                 *t = x - *t;
             }
-            cholesky_solve_in_place(mm, tmp_m);
-            mat_vec(y, tmp_m, tmp_n);
-            for ((o, a), b) in qdd_des.iter_mut().zip(q0).zip(tmp_n.iter()) {
+            cholesky_solve_impl(mms, tmp_m, m);
+            mat_vec_impl(ys, n, m, tmp_m, tmp_n);
+            for ((o, a), b) in qdd_des[..n].iter_mut().zip(&q0[..n]).zip(&tmp_n[..n]) {
                 *o = a + b;
             }
         }
@@ -714,8 +854,36 @@ pub fn input_force(
     dt: f64,
     torque: &mut [f64],
 ) -> bool {
-    inertia.mul(qdd_des, torque);
     let n = torque.len();
+    input_force_sized(
+        inertia,
+        qdd_des,
+        t_dis_hat,
+        limit,
+        rate,
+        torque_prev,
+        dt,
+        torque,
+        n,
+    )
+}
+
+/// [`input_force`] for `n` joints.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn input_force_sized(
+    inertia: &InertiaFactor,
+    qdd_des: &[f64],
+    t_dis_hat: &[f64],
+    limit: &[f64],
+    rate: &[f64],
+    torque_prev: &[f64],
+    dt: f64,
+    torque: &mut [f64],
+    n: usize,
+) -> bool {
+    let torque = &mut torque[..n];
+    inertia.mul_sized(qdd_des, torque, n);
     let (t_dis_hat, limit, rate) = (&t_dis_hat[..n], &limit[..n], &rate[..n]);
     let torque_prev = &torque_prev[..n];
     let mut saturated = false;
