@@ -911,7 +911,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         self.kin
             .forward(&mut st.kin_scratch, q, &mut out.x, &mut st.jac)
             .map_err(TickError::Kinematics)?;
-        self.kin.task_error(&out.x, input.x_ref, &mut out.e);
+        self.kin.task_error(&out.x, input.x_ref, &mut out.e[..m]);
         // stages::task_velocity
         mat_vec_impl(st.jac.as_slice(), m, n, qd, &mut out.xd[..m]);
 

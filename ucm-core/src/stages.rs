@@ -22,7 +22,7 @@ use nalgebra::DMatrix;
 use crate::controller::{AxisMode, TickOutput};
 use crate::linalg::{
     cholesky_backward_impl, cholesky_forward_impl, cholesky_impl, cholesky_in_place,
-    cholesky_solve_impl, cholesky_solve_in_place, copy, fixed_size2, gram_lower, gram_lower_impl,
+    cholesky_solve_impl, cholesky_solve_in_place, fixed_size2, gram_lower, gram_lower_impl,
     gram_tr_lower_impl, is_diagonal, mat_tr_vec, mat_vec, mat_vec_impl,
 };
 use crate::params::{ConvergenceLaw, UmcParams};
@@ -30,7 +30,7 @@ use crate::plugin::KinematicsFault;
 
 /// The measured joint acceleration over the last period, $\ddot q_k = (\dot q_k - \dot
 /// q_{k-1})/\Delta t$ (rad/s², m/s²), the acceleration the DOB (3) compares with the torque.
-#[inline]
+#[inline(always)]
 pub fn measured_acceleration(qd: &[f64], qd_prev: &[f64], dt: f64, qdd: &mut [f64]) {
     for ((a, v), p) in qdd.iter_mut().zip(qd).zip(qd_prev) {
         *a = (v - p) / dt;
@@ -44,7 +44,7 @@ pub fn measured_acceleration(qd: &[f64], qd_prev: &[f64], dt: f64, qdd: &mut [f6
 /// $a_v = e^{-\omega_v\Delta t}$ (`Some(a_v)`), the acceleration seen is the true one through
 /// that low-pass, so the torque goes through the same filter (velocity-consistent DOB):
 /// $T_{ref} \leftarrow a_v T_{ref} + (1 - a_v)\tfrac12(T_{k-1} + T_{k-2})$.
-#[inline]
+#[inline(always)]
 pub fn torque_reference(
     velocity_pole: Option<f64>,
     torque_prev: &[f64],
@@ -53,8 +53,9 @@ pub fn torque_reference(
 ) {
     match velocity_pole {
         None => {
-            let n = torque_ref.len();
-            copy(torque_ref, &torque_prev[..n]);
+            for (r, t) in torque_ref.iter_mut().zip(torque_prev) {
+                *r = *t;
+            }
         }
         Some(a) => {
             for ((r, t1), t2) in torque_ref.iter_mut().zip(torque_prev).zip(torque_prev2) {
@@ -71,7 +72,7 @@ pub fn torque_reference(
 ///
 /// with the pole $a = e^{-g_d\Delta t}$ (exact) or $1 - g_d\Delta t$ (forward Euler of (3))
 /// per joint in `pole`, and `an_qdd` $= A_n\ddot q_k$ (N·m, N).
-#[inline]
+#[inline(always)]
 pub fn dob(pole: &[f64], torque_ref: &[f64], an_qdd: &[f64], t_dis_hat: &mut [f64]) {
     for (((t, &a), r), m) in t_dis_hat.iter_mut().zip(pole).zip(torque_ref).zip(an_qdd) {
         let d = r - m;
@@ -242,7 +243,7 @@ pub(crate) fn attraction_force_sized(
 /// The known part of $\dot\sigma^{dis}$ (16) on position axes, fed forward so that the
 /// σ-observer estimates only the unknown rest: $\ddot x^{ref}_i - c_i(\dot e_i - \dot\delta_i)$
 /// in position mode, 0 in force mode (m/s², rad/s²).
-#[inline]
+#[inline(always)]
 pub fn known_part(
     c: &[f64],
     mode: &[AxisMode],
@@ -276,7 +277,7 @@ pub fn known_part(
 /// known part ([`known_part`]; `None` for none) and the pole
 /// $a = e^{-g_\sigma\alpha\Delta t}$ per axis in `pole`.
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 pub fn sigma_observer(
     pole: &[f64],
     alpha: &[f64],
@@ -311,7 +312,7 @@ pub fn sigma_observer(
 
 /// The convergence law Ψ of (24)-(25) for one axis: $K\sigma$, $K|\sigma|^\beta
 /// \operatorname{sign}\sigma$ or $K \operatorname{sign}\sigma$.
-#[inline]
+#[inline(always)]
 pub fn psi(law: ConvergenceLaw, k: f64, sigma: f64) -> f64 {
     match law {
         ConvergenceLaw::Exponential => k * sigma,
@@ -320,7 +321,7 @@ pub fn psi(law: ConvergenceLaw, k: f64, sigma: f64) -> f64 {
     }
 }
 
-#[inline]
+#[inline(always)]
 fn sign(x: f64) -> f64 {
     if x > 0.0 {
         1.0
@@ -333,7 +334,7 @@ fn sign(x: f64) -> f64 {
 
 /// Control law (22): $u_i = \kappa_i + \hat\sigma^{dis}_i - \alpha_i^{-1}\Psi_i(\sigma_i)$,
 /// with the known part κ (`None`: none, paper-literal) and `k` the gains $K$ (1/s).
-#[inline]
+#[inline(always)]
 pub fn control_law(
     law: ConvergenceLaw,
     k: &[f64],
@@ -365,7 +366,7 @@ pub fn control_law(
 /// acceleration is cut to $g_v(v_{max} - \dot x_i)$ (`ForcePositive`) or raised to
 /// $-g_v(v_{max} + \dot x_i)$ (`ForceNegative`), so the axis cannot exceed $v_{max}$ while it
 /// pushes. Returns `true` if some axis was cut.
-#[inline]
+#[inline(always)]
 pub fn saturated_speed_limit(
     v_max: &[f64],
     governor_bandwidth: f64,
@@ -823,7 +824,7 @@ pub fn null_space_torque(
 
 /// The interval the torque of joint `i` must stay in: $\pm T_{max}$ (`limit`), and within
 /// $r\Delta t$ of the previous torque (`rate`, N·m/s; infinite: no rate limit).
-#[inline]
+#[inline(always)]
 pub fn torque_bounds(limit: f64, rate: f64, prev: f64, dt: f64) -> (f64, f64) {
     let step = rate * dt;
     let (mut lo, mut hi) = (-limit, limit);

@@ -84,6 +84,7 @@ struct Solved {
     de: [Vector2<f64>; 2],
 }
 
+#[inline]
 fn cross(a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
     a.x * b.y - a.y * b.x
 }
@@ -116,6 +117,7 @@ impl Pantograph {
     }
 
     /// The base joints `A_1`, `A_2`, m.
+    #[inline]
     pub fn base_joints(&self) -> [Vector2<f64>; 2] {
         [
             Vector2::new(-self.h / 2.0, 0.0),
@@ -124,11 +126,13 @@ impl Pantograph {
     }
 
     /// The elbows `E_1`, `E_2` at `q`, m.
+    #[inline]
     pub fn elbows(&self, q: [f64; 2]) -> [Vector2<f64>; 2] {
         let a = self.base_joints();
         [0, 1].map(|i| a[i] + Vector2::new(q[i].cos(), q[i].sin()) * self.l1)
     }
 
+    #[inline]
     fn solve(&self, q: [f64; 2]) -> Result<Solved, KinematicsFault> {
         if !(q[0].is_finite() && q[1].is_finite()) {
             return Err(KinematicsFault::NotAssemblable(FAULT_NON_FINITE));
@@ -160,6 +164,7 @@ impl Pantograph {
         self.solve(q).map(|s| s.p)
     }
 
+    #[inline]
     fn jacobian_of(&self, s: &Solved) -> Result<Matrix2<f64>, KinematicsFault> {
         // u_iᵀ Ṗ = u_iᵀ (dE_i/dq_i) q̇_i  =>  U Ṗ = diag(b) q̇.
         let u = Matrix2::new(s.u[0].x, s.u[0].y, s.u[1].x, s.u[1].y);
@@ -279,6 +284,7 @@ impl Kinematics for Pantograph {
 
     fn new_scratch(&self) {}
 
+    #[inline]
     fn forward(
         &self,
         _scratch: &mut (),
@@ -288,13 +294,11 @@ impl Kinematics for Pantograph {
     ) -> Result<(), KinematicsFault> {
         let s = self.solve([q[0], q[1]])?;
         let j = self.jacobian_of(&s)?;
+        let (x, js) = (&mut x[..2], &mut jacobian.as_mut_slice()[..4]);
         x[0] = s.p.x;
         x[1] = s.p.y;
-        for r in 0..2 {
-            for c in 0..2 {
-                jacobian[(r, c)] = j[(r, c)];
-            }
-        }
+        // Column-major, as `j`.
+        js.copy_from_slice(j.as_slice());
         Ok(())
     }
 }
