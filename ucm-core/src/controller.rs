@@ -1462,3 +1462,149 @@ fn literal_alpha_sat(p: &UmcParams) -> f64 {
         .map(|(r, d)| r * d)
         .fold(f64::MIN_POSITIVE, f64::max)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plugin::{ConstantInertia, JointSpace};
+
+    /// Every faulty input `check` names, and the good one, in a shape of the size-specialised
+    /// tick (2 joints) and one of the variable-size body (4 joints), with either force source:
+    /// `input_ok` accepts exactly what `check` accepts, and `step` returns `check`'s error.
+    #[test]
+    fn the_combined_input_check_is_check() {
+        let bad = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.0, -1.0, 1.0];
+        for n in [2, 4] {
+            for rfob in [false, true] {
+                let mut p = UmcParams::new(n, n);
+                if rfob {
+                    p.force_source = ForceSource::ReactionObserver { bandwidth: 300.0 };
+                }
+                let umc = Umc::new(
+                    JointSpace { dof: n },
+                    ConstantInertia::diagonal(&vec![0.5; n]),
+                    p,
+                )
+                .unwrap();
+                let mut state = umc.new_state();
+                let good = [
+                    vec![0.1; n],
+                    vec![0.2; n],
+                    vec![0.0; n],
+                    vec![0.0; n],
+                    vec![0.0; n],
+                    vec![2.0; n],
+                    vec![-2.0; n],
+                    vec![0.5; n],
+                ];
+                let mut cases: Vec<([Vec<f64>; 8], bool, f64, Option<usize>)> = Vec::new();
+                for dt in [
+                    200e-6,
+                    f64::NAN,
+                    f64::INFINITY,
+                    f64::NEG_INFINITY,
+                    0.0,
+                    -1e-3,
+                ] {
+                    for force in [false, true] {
+                        cases.push((good.clone(), force, dt, None));
+                    }
+                }
+                for field in 0..8 {
+                    for i in 0..n {
+                        for &x in &bad {
+                            let mut v = good.clone();
+                            v[field][i] = x;
+                            cases.push((v, !rfob, 200e-6, None));
+                        }
+                    }
+                    for len in [n - 1, n + 1] {
+                        let mut v = good.clone();
+                        v[field].resize(len, 1.0);
+                        cases.push((v, !rfob, 200e-6, None));
+                    }
+                }
+                for o in 0..17 {
+                    cases.push((good.clone(), !rfob, 200e-6, Some(o)));
+                }
+                let mut accepted = 0;
+                for (v, force, dt, short_output) in cases {
+                    let mut out = umc.new_output();
+                    if let Some(o) = short_output {
+                        let TickOutput {
+                            torque,
+                            x,
+                            e,
+                            xd,
+                            s,
+                            eta,
+                            sigma_x,
+                            sigma_q,
+                            alpha,
+                            mode,
+                            force,
+                            t_dis_hat,
+                            sigma_dis_hat,
+                            xdd_des,
+                            qdd_des,
+                            ..
+                        } = &mut out;
+                        let vecs = [
+                            torque,
+                            x,
+                            e,
+                            xd,
+                            s,
+                            eta,
+                            sigma_x,
+                            sigma_q,
+                            alpha,
+                            force,
+                            t_dis_hat,
+                            sigma_dis_hat,
+                            xdd_des,
+                            qdd_des,
+                        ];
+                        match o {
+                            14 => mode.push(AxisMode::Position),
+                            15 => {
+                                mode.pop();
+                            }
+                            16 => {}
+                            o => {
+                                vecs.into_iter().nth(o).unwrap().push(0.0);
+                            }
+                        }
+                    }
+                    let input = TickInput {
+                        q: &v[0],
+                        qd: &v[1],
+                        x_ref: &v[2],
+                        xd_ref: &v[3],
+                        xdd_ref: &v[4],
+                        f_pos: &v[5],
+                        f_neg: &v[6],
+                        force: force.then_some(&v[7][..]),
+                        dt,
+                    };
+                    let checked = umc.check(&input, &out);
+                    assert_eq!(
+                        umc.input_ok(&input, &out, n, n),
+                        checked.is_ok(),
+                        "{input:?}"
+                    );
+                    let stepped = umc.step(&mut state, &input, &mut out);
+                    if checked.is_ok() {
+                        accepted += 1;
+                        assert!(stepped.is_ok(), "{input:?}: {stepped:?}");
+                    } else {
+                        assert_eq!(stepped, checked, "{input:?}");
+                    }
+                }
+                // The good input with the right force option, and the `0.0`/`±1.0` values
+                // that are valid where they are (q, q̇, the references, the force).
+                assert!(accepted > 1, "n = {n}");
+            }
+        }
+    }
+}
