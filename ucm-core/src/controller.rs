@@ -1468,6 +1468,8 @@ mod tests {
     use super::*;
     use crate::plugin::{ConstantInertia, JointSpace};
 
+    type Case = ([Vec<f64>; 8], bool, f64, Option<usize>);
+
     /// Every faulty input `check` names, and the good one, in a shape of the size-specialised
     /// tick (2 joints) and one of the variable-size body (4 joints), with either force source:
     /// `input_ok` accepts exactly what `check` accepts, and `step` returns `check`'s error.
@@ -1497,7 +1499,8 @@ mod tests {
                     vec![-2.0; n],
                     vec![0.5; n],
                 ];
-                let mut cases: Vec<([Vec<f64>; 8], bool, f64, Option<usize>)> = Vec::new();
+                // (the eight input vectors, force given, dt, output buffer made wrong)
+                let mut cases: Vec<Case> = Vec::new();
                 for dt in [
                     200e-6,
                     f64::NAN,
