@@ -21,15 +21,16 @@ use nalgebra::DMatrix;
 
 use crate::controller::{AxisMode, TickOutput};
 use crate::linalg::{
-    cholesky_backward_in_place, cholesky_forward_impl, cholesky_in_place, cholesky_solve_in_place,
-    copy, fixed_size2, gram_lower, gram_tr_lower, is_diagonal, mat_tr_vec, mat_vec,
+    cholesky_backward_impl, cholesky_forward_impl, cholesky_impl, cholesky_in_place,
+    cholesky_solve_impl, cholesky_solve_in_place, fixed_size2, gram_lower, gram_lower_impl,
+    gram_tr_lower_impl, is_diagonal, mat_tr_vec, mat_vec, mat_vec_impl,
 };
 use crate::params::{ConvergenceLaw, UmcParams};
 use crate::plugin::KinematicsFault;
 
 /// The measured joint acceleration over the last period, $\ddot q_k = (\dot q_k - \dot
 /// q_{k-1})/\Delta t$ (rad/s², m/s²), the acceleration the DOB (3) compares with the torque.
-#[inline]
+#[inline(always)]
 pub fn measured_acceleration(qd: &[f64], qd_prev: &[f64], dt: f64, qdd: &mut [f64]) {
     for ((a, v), p) in qdd.iter_mut().zip(qd).zip(qd_prev) {
         *a = (v - p) / dt;
@@ -43,7 +44,7 @@ pub fn measured_acceleration(qd: &[f64], qd_prev: &[f64], dt: f64, qdd: &mut [f6
 /// $a_v = e^{-\omega_v\Delta t}$ (`Some(a_v)`), the acceleration seen is the true one through
 /// that low-pass, so the torque goes through the same filter (velocity-consistent DOB):
 /// $T_{ref} \leftarrow a_v T_{ref} + (1 - a_v)\tfrac12(T_{k-1} + T_{k-2})$.
-#[inline]
+#[inline(always)]
 pub fn torque_reference(
     velocity_pole: Option<f64>,
     torque_prev: &[f64],
@@ -52,8 +53,9 @@ pub fn torque_reference(
 ) {
     match velocity_pole {
         None => {
-            let n = torque_ref.len();
-            copy(torque_ref, &torque_prev[..n]);
+            for (r, t) in torque_ref.iter_mut().zip(torque_prev) {
+                *r = *t;
+            }
         }
         Some(a) => {
             for ((r, t1), t2) in torque_ref.iter_mut().zip(torque_prev).zip(torque_prev2) {
@@ -70,7 +72,7 @@ pub fn torque_reference(
 ///
 /// with the pole $a = e^{-g_d\Delta t}$ (exact) or $1 - g_d\Delta t$ (forward Euler of (3))
 /// per joint in `pole`, and `an_qdd` $= A_n\ddot q_k$ (N·m, N).
-#[inline]
+#[inline(always)]
 pub fn dob(pole: &[f64], torque_ref: &[f64], an_qdd: &[f64], t_dis_hat: &mut [f64]) {
     for (((t, &a), r), m) in t_dis_hat.iter_mut().zip(pole).zip(torque_ref).zip(an_qdd) {
         let d = r - m;
@@ -152,6 +154,28 @@ pub fn task_force(
     Ok(())
 }
 
+/// [`task_force`] on the column-major storage of `jac` (`m × n`) and `jj` (`m × m`), with
+/// the shape given (a literal in [`crate::Umc::step`]'s size-specialised tick): the same
+/// operations in the same order.
+#[inline(always)]
+pub(crate) fn task_force_sized(
+    js: &[f64],
+    t_ext_hat: &[f64],
+    lambda2: f64,
+    jjs: &mut [f64],
+    force: &mut [f64],
+    m: usize,
+    n: usize,
+) -> Result<(), KinematicsFault> {
+    gram_lower_impl(js, None, m, n, lambda2, jjs);
+    if !cholesky_impl(jjs, m) {
+        return Err(KinematicsFault::Singular);
+    }
+    mat_vec_impl(js, m, n, t_ext_hat, force);
+    cholesky_solve_impl(jjs, force, m);
+    Ok(())
+}
+
 /// The task velocity $\dot x = J\dot q$ (m/s, rad/s), from which $\dot e$ of (26) follows.
 #[inline]
 pub fn task_velocity(jac: &DMatrix<f64>, qd: &[f64], xd: &mut [f64]) {
@@ -187,8 +211,24 @@ pub fn attraction_force(
     delta_dot: &[f64],
     out: &mut TickOutput,
 ) {
-    // Every slice cut to the task length once, so that the loop has no bounds checks.
     let m = out.s.len();
+    attraction_force_sized(p, xd_ref, f_pos, f_neg, offset, delta_dot, out, m);
+}
+
+/// [`attraction_force`] for `m` task axes.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn attraction_force_sized(
+    p: &UmcParams,
+    xd_ref: &[f64],
+    f_pos: &[f64],
+    f_neg: &[f64],
+    offset: &[f64],
+    delta_dot: &[f64],
+    out: &mut TickOutput,
+    m: usize,
+) {
+    // Every slice cut to the task length once, so that the loop has no bounds checks.
     let (c, rho, d_en) = (&p.c[..m], &p.rho[..m], &p.d_en[..m]);
     let (xd_ref, f_pos, f_neg) = (&xd_ref[..m], &f_pos[..m], &f_neg[..m]);
     let (offset, delta_dot) = (&offset[..m], &delta_dot[..m]);
@@ -233,7 +273,7 @@ pub fn attraction_force(
 /// The known part of $\dot\sigma^{dis}$ (16) on position axes, fed forward so that the
 /// σ-observer estimates only the unknown rest: $\ddot x^{ref}_i - c_i(\dot e_i - \dot\delta_i)$
 /// in position mode, 0 in force mode (m/s², rad/s²).
-#[inline]
+#[inline(always)]
 pub fn known_part(
     c: &[f64],
     mode: &[AxisMode],
@@ -267,7 +307,7 @@ pub fn known_part(
 /// known part ([`known_part`]; `None` for none) and the pole
 /// $a = e^{-g_\sigma\alpha\Delta t}$ per axis in `pole`.
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 pub fn sigma_observer(
     pole: &[f64],
     alpha: &[f64],
@@ -302,7 +342,7 @@ pub fn sigma_observer(
 
 /// The convergence law Ψ of (24)-(25) for one axis: $K\sigma$, $K|\sigma|^\beta
 /// \operatorname{sign}\sigma$ or $K \operatorname{sign}\sigma$.
-#[inline]
+#[inline(always)]
 pub fn psi(law: ConvergenceLaw, k: f64, sigma: f64) -> f64 {
     match law {
         ConvergenceLaw::Exponential => k * sigma,
@@ -311,7 +351,7 @@ pub fn psi(law: ConvergenceLaw, k: f64, sigma: f64) -> f64 {
     }
 }
 
-#[inline]
+#[inline(always)]
 fn sign(x: f64) -> f64 {
     if x > 0.0 {
         1.0
@@ -324,7 +364,7 @@ fn sign(x: f64) -> f64 {
 
 /// Control law (22): $u_i = \kappa_i + \hat\sigma^{dis}_i - \alpha_i^{-1}\Psi_i(\sigma_i)$,
 /// with the known part κ (`None`: none, paper-literal) and `k` the gains $K$ (1/s).
-#[inline]
+#[inline(always)]
 pub fn control_law(
     law: ConvergenceLaw,
     k: &[f64],
@@ -356,7 +396,7 @@ pub fn control_law(
 /// acceleration is cut to $g_v(v_{max} - \dot x_i)$ (`ForcePositive`) or raised to
 /// $-g_v(v_{max} + \dot x_i)$ (`ForceNegative`), so the axis cannot exceed $v_{max}$ while it
 /// pushes. Returns `true` if some axis was cut.
-#[inline]
+#[inline(always)]
 pub fn saturated_speed_limit(
     v_max: &[f64],
     governor_bandwidth: f64,
@@ -469,6 +509,33 @@ impl InertiaFactor {
         }
     }
 
+    /// [`solve`](InertiaFactor::solve) for `n` joints (`b` of length at least `n`).
+    #[inline(always)]
+    pub(crate) fn solve_sized(&self, b: &mut [f64], n: usize) {
+        let b = &mut b[..n];
+        if self.diagonal {
+            let d = &self.a_n.as_slice()[..n * n];
+            for (i, x) in b.iter_mut().enumerate() {
+                *x /= d[i * n + i];
+            }
+        } else {
+            cholesky_solve_impl(self.chol.as_slice(), b, n);
+        }
+    }
+
+    /// [`mul`](InertiaFactor::mul) for `n` joints.
+    #[inline(always)]
+    pub(crate) fn mul_sized(&self, v: &[f64], out: &mut [f64], n: usize) {
+        let a = &self.a_n.as_slice()[..n * n];
+        if self.diagonal && self.factored {
+            for (i, (o, x)) in out[..n].iter_mut().zip(&v[..n]).enumerate() {
+                *o = a[i * n + i] * x;
+            }
+        } else {
+            mat_vec_impl(a, n, n, v, out);
+        }
+    }
+
     #[inline]
     pub(crate) fn clear(&mut self) {
         self.a_n.fill(0.0);
@@ -493,17 +560,31 @@ pub fn consistent_inverse(
     mm: &mut DMatrix<f64>,
 ) -> Result<(), KinematicsFault> {
     let (m, n) = jac.shape();
-    let ys = y.as_mut_slice();
-    let js = jac.as_slice();
+    let (js, ys, mms) = (jac.as_slice(), y.as_mut_slice(), mm.as_mut_slice());
+    fixed_size2!(m, n, |m, n| consistent_inverse_sized(
+        js, inertia, lambda2, ys, mms, m, n
+    ))
+}
+
+/// [`consistent_inverse`] on the column-major storage of `J` (`m × n`), `Y` and `M`.
+#[inline(always)]
+fn consistent_inverse_sized(
+    js: &[f64],
+    inertia: &InertiaFactor,
+    lambda2: f64,
+    ys: &mut [f64],
+    mms: &mut [f64],
+    m: usize,
+    n: usize,
+) -> Result<(), KinematicsFault> {
     if inertia.diagonal {
-        let d = inertia.a_n.as_slice();
-        fixed_size2!(m, n, |m, n| y_diagonal(js, d, m, n, ys));
+        y_diagonal(js, inertia.a_n.as_slice(), m, n, ys);
     } else {
-        fixed_size2!(m, n, |m, n| y_cholesky(js, &inertia.chol, m, n, ys));
+        y_cholesky(js, inertia.chol.as_slice(), m, n, ys);
     }
     // M is symmetric and only its lower triangle is factored and read.
-    gram_lower(jac, Some(y), lambda2, mm);
-    if !cholesky_in_place(mm) {
+    gram_lower_impl(js, Some(ys), m, n, lambda2, mms);
+    if !cholesky_impl(mms, m) {
         return Err(KinematicsFault::Singular);
     }
     Ok(())
@@ -535,11 +616,11 @@ fn transpose_into(js: &[f64], m: usize, n: usize, out: &mut [f64]) {
 /// $Y = A_n^{-1}J^T$ with the Cholesky factor `chol` of $A_n$: column r of Y is
 /// $A_n^{-1}$ (row r of J)ᵀ, written and solved in place (Y and J are column-major).
 #[inline(always)]
-fn y_cholesky(js: &[f64], chol: &DMatrix<f64>, m: usize, n: usize, ys: &mut [f64]) {
+fn y_cholesky(js: &[f64], chol: &[f64], m: usize, n: usize, ys: &mut [f64]) {
     let ys = &mut ys[..m * n];
     transpose_into(js, m, n, ys);
     for col in ys.chunks_exact_mut(n) {
-        cholesky_solve_in_place(chol, col);
+        cholesky_solve_impl(chol, col, n);
     }
 }
 
@@ -563,15 +644,31 @@ pub fn consistent_inverse_factored(
     w: &mut DMatrix<f64>,
     mm: &mut DMatrix<f64>,
 ) -> Result<(), KinematicsFault> {
-    if !uses_w(inertia, jac.nrows()) {
-        return consistent_inverse(jac, inertia, lambda2, w, mm);
-    }
     let (m, n) = jac.shape();
-    let ws = w.as_mut_slice();
-    let js = jac.as_slice();
-    fixed_size2!(m, n, |m, n| w_cholesky(js, &inertia.chol, m, n, ws));
-    gram_tr_lower(w, lambda2, mm);
-    if !cholesky_in_place(mm) {
+    let (js, ws, mms) = (jac.as_slice(), w.as_mut_slice(), mm.as_mut_slice());
+    fixed_size2!(m, n, |m, n| consistent_inverse_factored_sized(
+        js, inertia, lambda2, ws, mms, m, n
+    ))
+}
+
+/// [`consistent_inverse_factored`] on the column-major storage of `J` (`m × n`), `W` and
+/// `M`, with the shape given (a literal in [`crate::Umc::step`]'s size-specialised tick).
+#[inline(always)]
+pub(crate) fn consistent_inverse_factored_sized(
+    js: &[f64],
+    inertia: &InertiaFactor,
+    lambda2: f64,
+    ws: &mut [f64],
+    mms: &mut [f64],
+    m: usize,
+    n: usize,
+) -> Result<(), KinematicsFault> {
+    if !uses_w(inertia, m) {
+        return consistent_inverse_sized(js, inertia, lambda2, ws, mms, m, n);
+    }
+    w_cholesky(js, inertia.chol.as_slice(), m, n, ws);
+    gram_tr_lower_impl(ws, m, n, lambda2, mms);
+    if !cholesky_impl(mms, m) {
         return Err(KinematicsFault::Singular);
     }
     Ok(())
@@ -586,11 +683,10 @@ fn uses_w(inertia: &InertiaFactor, m: usize) -> bool {
 
 /// $W = L^{-1}J^T$: column r of W is $L^{-1}$ (row r of J)ᵀ, written and solved in place.
 #[inline(always)]
-fn w_cholesky(js: &[f64], chol: &DMatrix<f64>, m: usize, n: usize, ws: &mut [f64]) {
+fn w_cholesky(js: &[f64], l: &[f64], m: usize, n: usize, ws: &mut [f64]) {
     let ws = &mut ws[..m * n];
     transpose_into(js, m, n, ws);
     // The body of `cholesky_forward_in_place` with `n` the caller's literal (no dispatch).
-    let l = chol.as_slice();
     for col in ws.chunks_exact_mut(n) {
         cholesky_forward_impl(l, col, n);
     }
@@ -613,27 +709,51 @@ pub fn resolve_factored(
     tmp_n: &mut [f64],
     qdd_des: &mut [f64],
 ) {
-    if !uses_w(inertia, jac.nrows()) {
-        resolve(jac, w, mm, xdd_des, qdd_0, tmp_m, tmp_n, qdd_des);
+    let (m, n) = jac.shape();
+    let (js, ws, mms) = (jac.as_slice(), w.as_slice(), mm.as_slice());
+    fixed_size2!(m, n, |m, n| resolve_factored_sized(
+        js, inertia, ws, mms, xdd_des, qdd_0, tmp_m, tmp_n, qdd_des, m, n
+    ));
+}
+
+/// [`resolve_factored`] on the column-major storage of `J` (`m × n`), `W` and `M`, with the
+/// shape given (a literal in [`crate::Umc::step`]'s size-specialised tick).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn resolve_factored_sized(
+    js: &[f64],
+    inertia: &InertiaFactor,
+    ws: &[f64],
+    mms: &[f64],
+    xdd_des: &[f64],
+    qdd_0: Option<&[f64]>,
+    tmp_m: &mut [f64],
+    tmp_n: &mut [f64],
+    qdd_des: &mut [f64],
+    m: usize,
+    n: usize,
+) {
+    if !uses_w(inertia, m) {
+        resolve_sized(js, ws, mms, xdd_des, qdd_0, tmp_m, tmp_n, qdd_des, m, n);
         return;
     }
-    let m = jac.nrows();
+    let chol = inertia.chol.as_slice();
     match qdd_0 {
         None => {
             tmp_m[..m].copy_from_slice(&xdd_des[..m]);
-            cholesky_solve_in_place(mm, tmp_m);
-            mat_vec(w, tmp_m, qdd_des);
-            cholesky_backward_in_place(&inertia.chol, qdd_des);
+            cholesky_solve_impl(mms, tmp_m, m);
+            mat_vec_impl(ws, n, m, tmp_m, qdd_des);
+            cholesky_backward_impl(chol, qdd_des, n);
         }
         Some(q0) => {
-            mat_vec(jac, q0, tmp_m);
-            for (t, x) in tmp_m[..m].iter_mut().zip(xdd_des) {
+            mat_vec_impl(js, m, n, q0, tmp_m);
+            for (t, x) in tmp_m[..m].iter_mut().zip(&xdd_des[..m]) {
                 *t = x - *t;
             }
-            cholesky_solve_in_place(mm, tmp_m);
-            mat_vec(w, tmp_m, tmp_n);
-            cholesky_backward_in_place(&inertia.chol, tmp_n);
-            for ((o, a), b) in qdd_des.iter_mut().zip(q0).zip(tmp_n.iter()) {
+            cholesky_solve_impl(mms, tmp_m, m);
+            mat_vec_impl(ws, n, m, tmp_m, tmp_n);
+            cholesky_backward_impl(chol, tmp_n, n);
+            for ((o, a), b) in qdd_des[..n].iter_mut().zip(&q0[..n]).zip(&tmp_n[..n]) {
                 *o = a + b;
             }
         }
@@ -667,22 +787,43 @@ pub fn resolve(
     tmp_n: &mut [f64],
     qdd_des: &mut [f64],
 ) {
-    let m = jac.nrows();
+    let (m, n) = jac.shape();
+    let (js, ys, mms) = (jac.as_slice(), y.as_slice(), mm.as_slice());
+    fixed_size2!(m, n, |m, n| resolve_sized(
+        js, ys, mms, xdd_des, qdd_0, tmp_m, tmp_n, qdd_des, m, n
+    ));
+}
+
+/// [`resolve`] on the column-major storage of `J` (`m × n`), `Y` and `M`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn resolve_sized(
+    js: &[f64],
+    ys: &[f64],
+    mms: &[f64],
+    xdd_des: &[f64],
+    qdd_0: Option<&[f64]>,
+    tmp_m: &mut [f64],
+    tmp_n: &mut [f64],
+    qdd_des: &mut [f64],
+    m: usize,
+    n: usize,
+) {
     match qdd_0 {
         None => {
             tmp_m[..m].copy_from_slice(&xdd_des[..m]);
-            cholesky_solve_in_place(mm, tmp_m);
-            mat_vec(y, tmp_m, qdd_des);
+            cholesky_solve_impl(mms, tmp_m, m);
+            mat_vec_impl(ys, n, m, tmp_m, qdd_des);
         }
         Some(q0) => {
             // One solve for both: q̈ = q̈₀ + Y M⁻¹ (ẍ − J q̈₀).
-            mat_vec(jac, q0, tmp_m);
-            for (t, x) in tmp_m[..m].iter_mut().zip(xdd_des) {
+            mat_vec_impl(js, m, n, q0, tmp_m);
+            for (t, x) in tmp_m[..m].iter_mut().zip(&xdd_des[..m]) {
                 *t = x - *t;
             }
-            cholesky_solve_in_place(mm, tmp_m);
-            mat_vec(y, tmp_m, tmp_n);
-            for ((o, a), b) in qdd_des.iter_mut().zip(q0).zip(tmp_n.iter()) {
+            cholesky_solve_impl(mms, tmp_m, m);
+            mat_vec_impl(ys, n, m, tmp_m, tmp_n);
+            for ((o, a), b) in qdd_des[..n].iter_mut().zip(&q0[..n]).zip(&tmp_n[..n]) {
                 *o = a + b;
             }
         }
@@ -713,7 +854,7 @@ pub fn null_space_torque(
 
 /// The interval the torque of joint `i` must stay in: $\pm T_{max}$ (`limit`), and within
 /// $r\Delta t$ of the previous torque (`rate`, N·m/s; infinite: no rate limit).
-#[inline]
+#[inline(always)]
 pub fn torque_bounds(limit: f64, rate: f64, prev: f64, dt: f64) -> (f64, f64) {
     let step = rate * dt;
     let (mut lo, mut hi) = (-limit, limit);
@@ -744,8 +885,36 @@ pub fn input_force(
     dt: f64,
     torque: &mut [f64],
 ) -> bool {
-    inertia.mul(qdd_des, torque);
     let n = torque.len();
+    input_force_sized(
+        inertia,
+        qdd_des,
+        t_dis_hat,
+        limit,
+        rate,
+        torque_prev,
+        dt,
+        torque,
+        n,
+    )
+}
+
+/// [`input_force`] for `n` joints.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn input_force_sized(
+    inertia: &InertiaFactor,
+    qdd_des: &[f64],
+    t_dis_hat: &[f64],
+    limit: &[f64],
+    rate: &[f64],
+    torque_prev: &[f64],
+    dt: f64,
+    torque: &mut [f64],
+    n: usize,
+) -> bool {
+    let torque = &mut torque[..n];
+    inertia.mul_sized(qdd_des, torque, n);
     let (t_dis_hat, limit, rate) = (&t_dis_hat[..n], &limit[..n], &rate[..n]);
     let torque_prev = &torque_prev[..n];
     let mut saturated = false;
