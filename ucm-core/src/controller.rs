@@ -1432,10 +1432,11 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             st.u_prev[..m].copy_from_slice(&out.xdd_des[..m]);
         }
 
-        st.mode_prev.copy_from_slice(&out.mode);
         if p.rfob_exogenous_acceleration
             && matches!(p.force_source, ForceSource::ReactionObserver { .. })
         {
+            // This tick's modes, read by the exogenous term next tick (only there).
+            st.mode_prev.copy_from_slice(&out.mode);
             // The unlimited command T^cmd = A_n q̈_des + T̂_dis of this tick.
             copy(&mut st.torque_cmd_prev2, &st.torque_cmd_prev);
             st.inertia.mul(&out.qdd_des, &mut st.torque_cmd_prev);
