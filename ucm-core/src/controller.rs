@@ -289,6 +289,12 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> UmcState<K, I, M> {
         &self.t_dis_hat
     }
 
+    /// The Coulomb amplitude correction `ĉ` learned by the RFOB's friction adaptation
+    /// ([`crate::FrictionAdaptation`]), per joint, N·m (N); zeros while it is off.
+    pub fn rfob_friction_amplitude(&self) -> &[f64] {
+        &self.c_hat
+    }
+
     /// The kinematics provider's scratch.
     pub fn kinematics_scratch(&mut self) -> &mut K::Scratch {
         &mut self.kin_scratch

@@ -1160,6 +1160,8 @@ pub struct ArmPlant {
     qd_s: Vec<f64>,
     v: [Vec<f64>; 4],
     a: [Vec<f64>; 4],
+    /// Mean joint friction torque over the last `advance` (RK4-weighted over its stages).
+    friction_mean: Vec<f64>,
 }
 
 impl ArmPlant {
@@ -1197,7 +1199,17 @@ impl ArmPlant {
             qd_s: z(),
             v: [z(), z(), z(), z()],
             a: [z(), z(), z(), z()],
+            friction_mean: z(),
         })
+    }
+
+    /// The mean joint friction torque (`damping q̇ + friction sign(q̇)`) the plant applied over
+    /// its last [`Plant::advance`], N·m: the RK4 weights (1, 2, 2, 1)/6 of each substep's
+    /// stages, averaged over the substeps (zero before the first advance or with friction
+    /// off). A diagnosis aid: what a perfect friction model would have to report, which near
+    /// zero velocity is the sticking torque, not `±friction`.
+    pub fn friction_mean(&self) -> &[f64] {
+        &self.friction_mean
     }
 
     /// Sets the joint velocities, rad/s.
@@ -1347,7 +1359,10 @@ impl Plant for ArmPlant {
             qd_s,
             v,
             a,
+            friction_mean,
         } = self;
+        friction_mean.fill(0.0);
+        let weight = [1.0, 2.0, 2.0, 1.0].map(|w| w / (6.0 * substeps as f64));
         for sub in 0..substeps {
             let t0 = t + sub as f64 * h;
             for (stage, (f, dts)) in [(0.0, 0.0), (0.5, 0.5), (0.5, 0.5), (1.0, 1.0)]
@@ -1377,6 +1392,9 @@ impl Plant for ArmPlant {
                     tau,
                     &mut a[stage],
                 )?;
+                for (m, f) in friction_mean.iter_mut().zip(&scratch.friction) {
+                    *m += weight[stage] * f;
+                }
             }
             for i in 0..n {
                 q[i] += h / 6.0 * (v[0][i] + 2.0 * v[1][i] + 2.0 * v[2][i] + v[3][i]);
@@ -1535,6 +1553,53 @@ mod tests {
             "panda_link0",
             "panda_link8",
         )
+    }
+
+    /// `ArmPlant::friction_mean`: `damping q̇ + friction sign(q̇)` on a sliding joint, and on a
+    /// joint held by its Coulomb friction the holding torque (not `±friction`), which is why a
+    /// friction model on the velocity cannot know it (docs/bring-your-own-robot.md).
+    #[test]
+    fn the_plant_reports_the_friction_it_applied() {
+        let urdf = PLANAR2_URDF.replace(
+            "velocity=\"3.0\"/>\n  </joint>",
+            "velocity=\"3.0\"/>\n    <dynamics damping=\"0.5\" friction=\"0.3\"/>\n  </joint>",
+        );
+        assert_eq!(urdf.matches("<dynamics").count(), 2);
+        let s = ArmScenario::builder(UrdfSource::Text(urdf), "base", "tool")
+            .q0(vec![-0.6, 1.6])
+            .task(ArmTask::PlanarXY)
+            .force_axis(0)
+            .build()
+            .unwrap();
+        let robot = ArmRobot::load(&s).unwrap();
+        // Sliding: one short substep from (1, −2) rad/s, no torque (the arm is horizontal).
+        let mut plant = ArmPlant::new(&robot, &s.q0, vec![]).unwrap();
+        assert_eq!(plant.friction_mean(), &[0.0, 0.0]);
+        plant.set_velocity(&[1.0, -2.0]);
+        plant.advance(0.0, 1e-6, 1, &[0.0, 0.0]).unwrap();
+        let f = plant.friction_mean();
+        assert!((f[0] - 0.8).abs() < 1e-3, "{f:?}");
+        assert!((f[1] + 1.3).abs() < 1e-3, "{f:?}");
+        // Held: from rest, 0.1 N·m on the shoulder (below its 0.3 N·m) for 0.2 s of 1 ms
+        // periods with 10 substeps; the joints stay and the mean friction is the 0.1 N·m.
+        let mut plant = ArmPlant::new(&robot, &s.q0, vec![]).unwrap();
+        let (mut sum, periods) = ([0.0; 2], 200);
+        for k in 0..periods {
+            plant
+                .advance(k as f64 * 1e-3, 1e-3, 10, &[0.1, 0.0])
+                .unwrap();
+            for (a, f) in sum.iter_mut().zip(plant.friction_mean()) {
+                *a += f / periods as f64;
+            }
+        }
+        assert!((sum[0] - 0.1).abs() < 0.01, "{sum:?}");
+        assert!(sum[1].abs() < 0.01, "{sum:?}");
+        assert!((plant.q()[0] + 0.6).abs() < 1e-3, "{:?}", plant.q());
+        let mut off = ArmPlant::new(&robot, &s.q0, vec![]).unwrap();
+        off.friction = false;
+        off.set_velocity(&[1.0, -2.0]);
+        off.advance(0.0, 1e-3, 10, &[0.0, 0.0]).unwrap();
+        assert_eq!(off.friction_mean(), &[0.0, 0.0]);
     }
 
     #[test]

@@ -364,3 +364,71 @@ fn example_robot_data_arms_on_the_table_with_the_rfob() {
         }
     }
 }
+
+/// The URDF with every `friction="…"` attribute set to 0 (as `rule_sweep --no-friction`).
+fn strip_friction(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(i) = rest.find("friction=\"") {
+        let (head, tail) = rest.split_at(i + "friction=\"".len());
+        out.push_str(head);
+        out.push('0');
+        rest = &tail[tail.find('"').unwrap_or(0)..];
+    }
+    out.push_str(rest);
+    out
+}
+
+/// The Unitree Z1 and the xArm7 miss the bounds with the RFOB (docs/bring-your-own-robot.md,
+/// "The RFOB on arms with joint Coulomb friction"). With their URDFs' Coulomb friction set to
+/// 0 (plant, torque model and rule alike) they meet them: the Z1 at both scales and both tasks,
+/// the xArm7 at ×1 (at ×0.8 it misses without friction too, 5.23 % / 6.35 %, like the UR10).
+/// So everything but the friction is within the bounds, and the friction is the miss.
+#[test]
+fn the_friction_arms_meet_the_rfob_bounds_without_their_friction() {
+    let dir = match example_robot_data() {
+        Ok(d) => d,
+        Err(why) => {
+            println!("skipped: {why}");
+            return;
+        }
+    };
+    for (name, file, base, tip, scales) in [
+        (
+            "unitree_z1",
+            "z1_description/urdf/z1.urdf",
+            "link00",
+            "link06",
+            &[1.0, 0.8][..],
+        ),
+        (
+            "xarm7",
+            "xarm_description/urdf/xarm7.urdf",
+            "link_base",
+            "link7",
+            &[1.0][..],
+        ),
+    ] {
+        let text = std::fs::read_to_string(dir.join(file)).unwrap();
+        let text = strip_friction(&text);
+        assert!(!text.contains("friction=\"1"), "{name}: friction left");
+        for task in [ArmTask::Pose, ArmTask::Position] {
+            for &inertia_scale in scales {
+                let c = Case {
+                    inertia_scale,
+                    task,
+                    force: ForceFeed::Rfob,
+                    ..POSE
+                };
+                let o = run_table(name, UrdfSource::Text(text.clone()), base, tip, c);
+                assert_bounds(
+                    &format!(
+                        "{name} without friction, rfob {} ×{inertia_scale}",
+                        task.name()
+                    ),
+                    &o,
+                );
+            }
+        }
+    }
+}
