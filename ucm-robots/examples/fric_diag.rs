@@ -483,6 +483,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     }
                 }
             }
+            // Sign changes of each joint's true velocity over 1–3.5 s.
+            let flips: Vec<String> = (1..=tr.err2.len())
+                .map(|j| {
+                    let v = &rec.columns[&format!("qd{j}")];
+                    let mut c = 0;
+                    for i in 1..t.len() {
+                        if (1.0..3.5).contains(&t[i]) && v[i] * v[i - 1] < 0.0 {
+                            c += 1;
+                        }
+                    }
+                    c.to_string()
+                })
+                .collect();
+            println!(
+                "# {name} x{sc}: sign changes of q̇ per joint, 1–3.5 s: {}",
+                flips.join(" ")
+            );
             let per: Vec<String> = (0..tr.err2.len())
                 .map(|i| {
                     format!(
@@ -493,8 +510,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 })
                 .collect();
             println!(
-                "{name} x{sc} {mode:?}: force {:.2} % peak {:.2} free {:.3} mm tang {:.3} mm | F̂z−Fz RMS {:.3} N, no contact {:.0} % of 1–3.5 s | friction err RMS N·m (time |q̇|<0.01) {}{}{}",
+                "{name} x{sc} {mode:?}: force {:.2} % (x y z {:.1} {:.1} {:.1}) peak {:.2} free {:.3} mm tang {:.3} mm | F̂z−Fz RMS {:.3} N, no contact {:.0} % of 1–3.5 s | friction err RMS N·m (time |q̇|<0.01) {}{}{}",
                 m("force_rms_error_rel") * 100.0,
+                m("force_rms_error_rel_x") * 100.0,
+                m("force_rms_error_rel_y") * 100.0,
+                m("force_rms_error_rel_z") * 100.0,
                 m("peak_force_ratio"),
                 m("free_rms_position_error_m") * 1e3,
                 m("contact_rms_tangential_error_m") * 1e3,
