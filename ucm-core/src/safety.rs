@@ -129,6 +129,17 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> SupervisorState<K, I, M> 
         self.fault.take()
     }
 
+    /// Tells the state which torque was applied before the next tick (N·m, N): the
+    /// supervisor's last output and the controller's [`UmcState::set_previous_torque`], the
+    /// reference of the torque-rate limit. For an arm that starts at rest held by its gravity
+    /// torque, that torque. Ignored if `torque` has the wrong length or a non-finite entry.
+    pub fn set_previous_torque(&mut self, torque: &[f64]) {
+        if torque.len() == self.last.len() && torque.iter().all(|t| t.is_finite()) {
+            self.last.copy_from_slice(torque);
+            self.umc.set_previous_torque(torque);
+        }
+    }
+
     /// The controller's state.
     pub fn controller_state(&self) -> &UmcState<K, I, M> {
         &self.umc

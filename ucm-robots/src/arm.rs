@@ -1095,9 +1095,23 @@ impl ArmUmcController {
                 params.force_source = ForceSource::Measured
             }
         }
+        let rate_limited = params.torque_rate_limit.iter().any(|r| r.is_finite());
         let umc = Umc::with_model(kin, nominal, torque_model, params)?;
         let out = umc.new_output();
-        let umc = Guarded::new(umc, limits)?;
+        let mut umc = Guarded::new(umc, limits)?;
+        if rate_limited {
+            // The arm starts at rest at q0, so at t = 0⁻ it is held by its gravity torque
+            // g(q0) (a Franka holds itself: the robot adds gravity and libfranka's limitRate
+            // limits the user's torque from its last value, 0). The limiter's reference is
+            // that holding torque, not 0, or it ramps the torque up from 0 while the arm sags.
+            // Only under a finite limit: elsewhere the previous torque is read only as the
+            // start of the DOB's filtered torque, which is left as it was.
+            let d = robot.dynamics()?;
+            let mut data = d.new_data();
+            let mut hold = vec![0.0; robot.chain.dof()];
+            d.gravity_torque(&mut data, &s.q0, &mut hold);
+            umc.set_previous_torque(&hold);
+        }
         Ok(Self { umc, out })
     }
 

@@ -181,6 +181,16 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Guarded<K, I, M> {
         }
     }
 
+    /// Tells the controller's state (and the supervisor's) which torque was applied before the
+    /// next tick, the reference of the torque-rate limit (`UmcState::set_previous_torque`).
+    /// Ignored if `torque` has the wrong length or a non-finite entry.
+    pub fn set_previous_torque(&mut self, torque: &[f64]) {
+        match self {
+            Guarded::Supervised(_, st) => st.set_previous_torque(torque),
+            Guarded::Bare(_, st) => st.set_previous_torque(torque),
+        }
+    }
+
     /// `SupervisorState::resume` (bare: nothing to clear, returns `None`).
     pub fn resume(&mut self) -> Option<Fault> {
         match self {
