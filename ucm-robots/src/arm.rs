@@ -1642,4 +1642,35 @@ mod tests {
         assert_eq!(r.f_pos[2], 5.0);
         assert_eq!(r.f_neg[2], -5.0);
     }
+    /// Under a torque-rate limit the controller starts from the holding torque `g(q0)` of the
+    /// arm at rest (not from 0, which the limiter would ramp up from while the arm sags): the
+    /// first tick's torque is within one limit step `R Δt` of `g(q0)` on every joint.
+    #[test]
+    fn the_rate_limit_starts_from_the_holding_torque() {
+        let rate = 1000.0;
+        let s = panda()
+            .duration(0.01)
+            .torque_rate_limit(rate)
+            .build()
+            .unwrap();
+        let robot = ArmRobot::load(&s).unwrap();
+        let d = robot.dynamics().unwrap();
+        let mut g = vec![0.0; 7];
+        d.gravity_torque(&mut d.new_data(), &s.q0, &mut g);
+        assert!(g.iter().any(|t| t.abs() > 10.0 * rate * s.dt), "{g:?}");
+        for feed in [ForceFeed::Sensor, ForceFeed::Rfob] {
+            let o = ArmOptions {
+                force_source: feed,
+                ..ArmOptions::default()
+            };
+            let rec = run_arm_scenario(&s, &o).unwrap();
+            for (i, gi) in g.iter().enumerate() {
+                let t0 = rec.column(&crate::record::columns::tau(i)).unwrap()[0];
+                assert!(
+                    (t0 - gi).abs() <= rate * s.dt * (1.0 + 1e-9),
+                    "{feed:?} joint {i}: {t0} vs g {gi}"
+                );
+            }
+        }
+    }
 }

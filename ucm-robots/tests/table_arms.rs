@@ -179,6 +179,31 @@ fn shipped_arms_on_the_table_with_the_rfob() {
     }
 }
 
+/// Issue 13, item 8 with the RFOB: with libfranka's 1 000 N·m/s limit the Panda (and the UR5)
+/// still meet the force and position bounds, pose and position tasks, ×1 and ×0.8, and the
+/// torque never changes faster than the limit. The limiter starts from the holding torque
+/// `g(q0)` of the arm at rest (`ArmUmcController::from_robot`); from 0 the Panda missed
+/// (pose 8.13 % / 12.6 %) while the limiter ramped the torque up to gravity and the arm sagged.
+#[test]
+fn shipped_arms_with_the_rfob_and_the_franka_torque_rate_limit() {
+    for (name, urdf, base, tip) in shipped() {
+        for task in [ArmTask::Pose, ArmTask::Position] {
+            for inertia_scale in [1.0, 0.8] {
+                let c = Case {
+                    task,
+                    inertia_scale,
+                    force: ForceFeed::Rfob,
+                    rate_limit: Some(1000.0),
+                };
+                let label = format!("{name} rfob 1000 N·m/s {} ×{inertia_scale}", task.name());
+                let o = run_table(&label, UrdfSource::Text(urdf.into()), base, tip, c);
+                assert_bounds(&label, &o);
+                assert!(o.rate_max <= 1000.0 * (1.0 + 1e-9), "{label}: {}", o.rate_max);
+            }
+        }
+    }
+}
+
 /// Issue 13, item 8 with the RFOB: the Panda's torque-rate p99 without a limit is within
 /// libfranka's 1000 N·m/s (543 N·m/s measured; 918 with the first-order RFOB at `g_d`, which
 /// missed the force bound).
