@@ -198,7 +198,11 @@ fn shipped_arms_with_the_rfob_and_the_franka_torque_rate_limit() {
                 let label = format!("{name} rfob 1000 N·m/s {} ×{inertia_scale}", task.name());
                 let o = run_table(&label, UrdfSource::Text(urdf.into()), base, tip, c);
                 assert_bounds(&label, &o);
-                assert!(o.rate_max <= 1000.0 * (1.0 + 1e-9), "{label}: {}", o.rate_max);
+                assert!(
+                    o.rate_max <= 1000.0 * (1.0 + 1e-9),
+                    "{label}: {}",
+                    o.rate_max
+                );
             }
         }
     }
