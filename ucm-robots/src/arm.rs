@@ -1095,9 +1095,23 @@ impl ArmUmcController {
                 params.force_source = ForceSource::Measured
             }
         }
+        let rate_limited = params.torque_rate_limit.iter().any(|r| r.is_finite());
         let umc = Umc::with_model(kin, nominal, torque_model, params)?;
         let out = umc.new_output();
-        let umc = Guarded::new(umc, limits)?;
+        let mut umc = Guarded::new(umc, limits)?;
+        if rate_limited {
+            // The arm starts at rest at q0, so at t = 0⁻ it is held by its gravity torque
+            // g(q0) (a Franka holds itself: the robot adds gravity and libfranka's limitRate
+            // limits the user's torque from its last value, 0). The limiter's reference is
+            // that holding torque, not 0, or it ramps the torque up from 0 while the arm sags.
+            // Only under a finite limit: elsewhere the previous torque is read only as the
+            // start of the DOB's filtered torque, which is left as it was.
+            let d = robot.dynamics()?;
+            let mut data = d.new_data();
+            let mut hold = vec![0.0; robot.chain.dof()];
+            d.gravity_torque(&mut data, &s.q0, &mut hold);
+            umc.set_previous_torque(&hold);
+        }
         Ok(Self { umc, out })
     }
 
@@ -1692,5 +1706,36 @@ mod tests {
         let r = ArmReference::at(&s.reference, 2.0, &[0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 1.0], 6);
         assert_eq!(r.f_pos[2], 5.0);
         assert_eq!(r.f_neg[2], -5.0);
+    }
+    /// Under a torque-rate limit the controller starts from the holding torque `g(q0)` of the
+    /// arm at rest (not from 0, which the limiter would ramp up from while the arm sags): the
+    /// first tick's torque is within one limit step `R Δt` of `g(q0)` on every joint.
+    #[test]
+    fn the_rate_limit_starts_from_the_holding_torque() {
+        let rate = 1000.0;
+        let s = panda()
+            .duration(0.01)
+            .torque_rate_limit(rate)
+            .build()
+            .unwrap();
+        let robot = ArmRobot::load(&s).unwrap();
+        let d = robot.dynamics().unwrap();
+        let mut g = vec![0.0; 7];
+        d.gravity_torque(&mut d.new_data(), &s.q0, &mut g);
+        assert!(g.iter().any(|t| t.abs() > 10.0 * rate * s.dt), "{g:?}");
+        for feed in [ForceFeed::Sensor, ForceFeed::Rfob] {
+            let o = ArmOptions {
+                force_source: feed,
+                ..ArmOptions::default()
+            };
+            let rec = run_arm_scenario(&s, &o).unwrap();
+            for (i, gi) in g.iter().enumerate() {
+                let t0 = rec.column(&crate::record::columns::tau(i)).unwrap()[0];
+                assert!(
+                    (t0 - gi).abs() <= rate * s.dt * (1.0 + 1e-9),
+                    "{feed:?} joint {i}: {t0} vs g {gi}"
+                );
+            }
+        }
     }
 }
