@@ -386,13 +386,29 @@ pub const RFOB_FILTER_ORDER: usize = 2;
 /// `ρ_rot = 10 ρ`, `D_en,rot = D_en / 10` (so `α = ρ D_en = 1` is kept) ([`rfob_route`]).
 pub const RFOB_ROTATION_RHO_SCALE: f64 = 10.0;
 
+/// The rule's RFOB route sets `C^x` of rotation axes to this fraction of the control rate,
+/// `C_rot = min(0.15/Δt, 1.5 K)` (150 /s at 1 kHz, against the rule's `min(0.02/Δt, K/2)`)
+/// ([`rfob_route`]).
+pub const RFOB_ROTATION_C_RATE: f64 = 0.15;
+
 /// The rule's reaction-force-observer route (no F/T sensor), applied on top of
 /// [`for_chain`]'s parameters (made for the task rows `axes`) by a caller that selects the
 /// RFOB (`ucm simulate table --force-source rfob`): [`ucm_core::ForceSource::ReactionObserver`]
 /// at `g_r = min(0.2/Δt, 2500)` rad/s ([`RFOB_BANDWIDTH_RATE`]) with a second-order low-pass
 /// ([`RFOB_FILTER_ORDER`]), the exogenous inertial force removed in full
 /// ([`ucm_core::UmcParams::rfob_exogenous_acceleration`]), and on rotation axes `ρ` times
-/// [`RFOB_ROTATION_RHO_SCALE`] and `D_en` divided by it; `β` and everything else unchanged.
+/// [`RFOB_ROTATION_RHO_SCALE`] and `D_en` divided by it, and `C^x` of rotation axes raised to
+/// `min(0.15/Δt, 1.5 K)` ([`RFOB_ROTATION_C_RATE`]); `β` and everything else unchanged.
+///
+/// The rotation axes' `C`: the impact rings the tool's rotation axes (the UR10 at ×0.8: a
+/// 3.8 Hz ring, mostly `R_x`, `Λ = 0.167 kg·m²`, the RFOB's estimate about 20 ms behind the
+/// true force; force RMS 11.1 %). A faster rotation error loop `ė + C e` damps it without the
+/// torque-rate cost of a larger `K` (rotation `K` 400: 5.90 %, p99 8 927 N·m/s): `C_rot` 100 /
+/// 150 / 200 /s give 5.40 / 4.60 / 4.38 % (p99 3 011 / 3 038 / 3 381 N·m/s). It exceeds the
+/// rule's `C ≤ K/2` (σ's convergence is no longer faster than the error's), which is why it is
+/// kept at 150: 200 breaks the UR5 under libfranka's 1 000 N·m/s limit (100 % at ×1), and
+/// `K` 200 with `C` 100 breaks it too (`rule_sweep -- DIR --rfob --cax 3=C,4=C,5=C [--limit
+/// 1000]`, docs/bring-your-own-robot.md, "The UR10 at ×0.8").
 ///
 /// The rotation axes: their position band is `|s_i| < ρ_i F_ref,i`, ±0.05 rad/s with the
 /// rule's `ρ = 0.01` and the table task's 5 N·m. The impact on the table jolts the wrist out of
@@ -425,6 +441,10 @@ pub fn rfob_route(p: &mut UmcParams, axes: &[Axis]) {
         if ax.row() >= 3 && i < p.rho.len() && i < p.d_en.len() {
             p.rho[i] *= RFOB_ROTATION_RHO_SCALE;
             p.d_en[i] /= RFOB_ROTATION_RHO_SCALE;
+            if i < p.c.len() && i < p.k.len() {
+                let c = (RFOB_ROTATION_C_RATE / p.dt).min(1.5 * p.k[i]);
+                p.c[i] = p.c[i].max(c);
+            }
         }
     }
 }

@@ -18,7 +18,7 @@
 //!   `--limit R` a torque-rate limit, N·m/s;
 //! - `--no-friction`: every `friction="…"` of the URDF set to 0 (plant and rule alike);
 //! - `--gs G` / `--gd G`: every σ-observer / DOB bandwidth set to `G` rad/s;
-//!   `--gsax i=G,..` / `--kax i=K,..`: axis `i`'s `g_σ` / `K`;
+//!   `--gsax i=G,..` / `--kax i=K,..` / `--cax i=C,..`: axis `i`'s `g_σ` / `K` / `C` (`C` after the route);
 //!   `--fs F`: the rule's friction term with the force scale `F` N instead of 5;
 //!   `--noise N [--gsmax G]`: `g_σ,i` raised to `N / (Λ_i ρ_i) − K_i` (at most `G`), a
 //!   noise-budget rule that was tried (the Λ of the friction arms is not smaller).
@@ -216,6 +216,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if args.iter().any(|a| a == "--rfob") && arg(&args, "--rfob-bw").is_none() {
             // The rule's RFOB route, here so that the flags below override it.
             ucm_kinematics::rfob_route(&mut p, s.task.axes());
+        }
+        if let Some(list) = arg(&args, "--cax") {
+            // C of (27) per task axis: `--cax 3=C,4=C`, after the route.
+            for kv in list.split(',') {
+                let (i, v) = kv.split_once('=').unwrap();
+                let i = i.parse::<usize>().unwrap();
+                p.c[i] = v.parse().unwrap();
+            }
         }
         if let Some(b) = arg(&args, "--rfob-bw") {
             p.force_source = ucm_core::ForceSource::ReactionObserver {
