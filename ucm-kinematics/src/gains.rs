@@ -391,6 +391,11 @@ pub const RFOB_ROTATION_RHO_SCALE: f64 = 10.0;
 /// ([`rfob_route`]).
 pub const RFOB_ROTATION_C_RATE: f64 = 0.15;
 
+/// The rule's RFOB route lowers `C^x` of translation axes to this fraction of the control
+/// rate, `C_tr = min(0.015/Δt, C)` (15 /s at 1 kHz, against the rule's `min(0.02/Δt, K/2)`)
+/// ([`rfob_route`]).
+pub const RFOB_TRANSLATION_C_RATE: f64 = 0.015;
+
 /// The rule's reaction-force-observer route (no F/T sensor), applied on top of
 /// [`for_chain`]'s parameters (made for the task rows `axes`) by a caller that selects the
 /// RFOB (`ucm simulate table --force-source rfob`): [`ucm_core::ForceSource::ReactionObserver`]
@@ -398,7 +403,14 @@ pub const RFOB_ROTATION_C_RATE: f64 = 0.15;
 /// ([`RFOB_FILTER_ORDER`]), the exogenous inertial force removed in full
 /// ([`ucm_core::UmcParams::rfob_exogenous_acceleration`]), and on rotation axes `ρ` times
 /// [`RFOB_ROTATION_RHO_SCALE`] and `D_en` divided by it, and `C^x` of rotation axes raised to
-/// `min(0.15/Δt, 1.5 K)` ([`RFOB_ROTATION_C_RATE`]); `β` and everything else unchanged.
+/// `min(0.15/Δt, 1.5 K)` ([`RFOB_ROTATION_C_RATE`]), and `C^x` of translation axes lowered to
+/// `0.015/Δt` ([`RFOB_TRANSLATION_C_RATE`]); `β` and everything else unchanged.
+///
+/// The translation axes' `C`: on the UR10's position task at ×0.8 the force error was 5.18 %
+/// (the velocity estimate's lag: 2.46 % with a 5 000 rad/s estimate instead of 500); a slower
+/// translation error loop lowers it, `C_tr` 25 / 20 / 15 / 10 /s: 5.78 / 5.18 / 4.12 / 2.63 %,
+/// and pays in free-motion tracking (0.20 / 0.30 / 0.50 / 0.97 mm, bound 1 mm): 15 keeps half
+/// the free-motion budget on every arm (at most 0.51 mm).
 ///
 /// The rotation axes' `C`: the impact rings the tool's rotation axes (the UR10 at ×0.8: a
 /// 3.8 Hz ring, mostly `R_x`, `Λ = 0.167 kg·m²`, the RFOB's estimate about 20 ms behind the
@@ -445,6 +457,8 @@ pub fn rfob_route(p: &mut UmcParams, axes: &[Axis]) {
                 let c = (RFOB_ROTATION_C_RATE / p.dt).min(1.5 * p.k[i]);
                 p.c[i] = p.c[i].max(c);
             }
+        } else if ax.row() < 3 && i < p.c.len() {
+            p.c[i] = p.c[i].min(RFOB_TRANSLATION_C_RATE / p.dt);
         }
     }
 }

@@ -28,8 +28,8 @@ pub use dynamics::{
 pub use error::{DynamicsFault, Element, IkError, ModelError};
 pub use gains::{
     ChainGains, FRICTION_FORCE_SCALE, ForChain, GainError, GainWarning, RFOB_BANDWIDTH_RATE,
-    RFOB_FILTER_ORDER, RFOB_ROTATION_C_RATE, RFOB_ROTATION_RHO_SCALE, SIGMA_BANDWIDTH_MAX_RATE,
-    for_chain, rfob_route,
+    RFOB_FILTER_ORDER, RFOB_ROTATION_C_RATE, RFOB_ROTATION_RHO_SCALE, RFOB_TRANSLATION_C_RATE,
+    SIGMA_BANDWIDTH_MAX_RATE, for_chain, rfob_route,
 };
 pub use ik::{ChainIkError, IkOptions};
 pub use math::{Frame, frame_from_xyz_rpy};

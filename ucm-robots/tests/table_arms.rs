@@ -209,7 +209,7 @@ fn shipped_arms_with_the_rfob_and_the_franka_torque_rate_limit() {
 }
 
 /// Issue 13, item 8 with the RFOB: the Panda's torque-rate p99 without a limit is within
-/// libfranka's 1000 N·m/s (586 N·m/s measured, 543 before the route's rotation `C`; 918 with the first-order RFOB at `g_d`, which
+/// libfranka's 1000 N·m/s (565 N·m/s measured, 543 before the route's `C` of issue 13's UR10 step; 918 with the first-order RFOB at `g_d`, which
 /// missed the force bound).
 #[test]
 fn panda_rfob_torque_rate_without_a_limit() {
@@ -318,9 +318,8 @@ fn example_robot_data_arms_on_the_table() {
 
 /// The RFOB on the example-robot-data arms where the bounds are met (×1 and ×0.8): the pose
 /// and the position task on the Kinova Jaco 2, the UR3 and the package's Panda, the position
-/// task on the SO-100, the pose task on the UR10. Missed, with numbers in
-/// docs/bring-your-own-robot.md: the UR10's position task at ×0.8; the Z1 and the xArm7 (URDF
-/// Coulomb friction) on both tasks.
+/// task on the SO-100, both tasks on the UR10. Missed, with numbers in
+/// docs/bring-your-own-robot.md: the Z1 and the xArm7 (URDF Coulomb friction) on both tasks.
 #[test]
 fn example_robot_data_arms_on_the_table_with_the_rfob() {
     let dir = match example_robot_data() {
@@ -386,6 +385,13 @@ fn example_robot_data_arms_on_the_table_with_the_rfob() {
             "base_link",
             "tool0",
             ArmTask::Pose,
+        ),
+        (
+            "ur10",
+            "ur_description/urdf/ur10_robot.urdf",
+            "base_link",
+            "tool0",
+            ArmTask::Position,
         ),
     ] {
         let path = dir.join(file);
