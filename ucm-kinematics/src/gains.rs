@@ -403,8 +403,8 @@ pub const RFOB_TRANSLATION_C_RATE: f64 = 0.015;
 /// ([`RFOB_FILTER_ORDER`]), the exogenous inertial force removed in full
 /// ([`ucm_core::UmcParams::rfob_exogenous_acceleration`]), and on rotation axes `ρ` times
 /// [`RFOB_ROTATION_RHO_SCALE`] and `D_en` divided by it, and `C^x` of rotation axes raised to
-/// `min(0.15/Δt, 1.5 K)` ([`RFOB_ROTATION_C_RATE`]), and `C^x` of translation axes lowered to
-/// `0.015/Δt` ([`RFOB_TRANSLATION_C_RATE`]); `β` and everything else unchanged.
+/// `min(0.15/Δt, 1.5 K)` ([`RFOB_ROTATION_C_RATE`]), and `C^x` of translation axes lowered to at
+/// most `0.015/Δt` ([`RFOB_TRANSLATION_C_RATE`]); `β` and everything else unchanged.
 ///
 /// The translation axes' `C`: on the UR10's position task at ×0.8 the force error was 5.18 %
 /// (the velocity estimate's lag: 2.46 % with a 5 000 rad/s estimate instead of 500); a slower
@@ -416,7 +416,7 @@ pub const RFOB_TRANSLATION_C_RATE: f64 = 0.015;
 /// 3.8 Hz ring, mostly `R_x`, `Λ = 0.167 kg·m²`, the RFOB's estimate about 20 ms behind the
 /// true force; force RMS 11.1 %). A faster rotation error loop `ė + C e` damps it without the
 /// torque-rate cost of a larger `K` (rotation `K` 400: 5.90 %, p99 8 927 N·m/s): `C_rot` 100 /
-/// 150 / 200 /s give 5.40 / 4.60 / 4.38 % (p99 3 011 / 3 038 / 3 381 N·m/s). It exceeds the
+/// 150 / 200 /s give 5.40 / 4.60 / 4.38 % (translation `C` 20; p99 3 011 / 3 038 / 3 381 N·m/s). It exceeds the
 /// rule's `C ≤ K/2` (σ's convergence is no longer faster than the error's), which is why it is
 /// kept at 150: 200 breaks the UR5 under libfranka's 1 000 N·m/s limit (100 % at ×1), and
 /// `K` 200 with `C` 100 breaks it too (`rule_sweep -- DIR --rfob --cax 3=C,4=C,5=C [--limit
