@@ -594,15 +594,12 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                     self.numerical_fault(state, input, out)
                 }
             }
-            Err(e) => {
-                state.synced = false;
-                self.safe_torque(state, input.q, input.qd, out);
-                Err(e)
-            }
+            Err(e) => self.reject(state, input, out, e),
         }
     }
 
-    /// A tick that failed before it started (bad input, error `e`): the safe torque.
+    /// A tick that failed with error `e` (bad input before it started, or a fault inside
+    /// it): the safe torque.
     #[cold]
     #[inline(never)]
     fn reject(

@@ -90,11 +90,15 @@
 //!    has no path from the law's output and is removed (Panda 3.27 % → 2.52 %, ×0.8 5.19 % →
 //!    3.92 %). On rotation axes the route widens the position band ten times
 //!    ([`RFOB_ROTATION_RHO_SCALE`]): a free rotation axis the impact jolts into force mode is
-//!    otherwise held there by the RFOB's `(1 − β) A_n q̈` (UR5 pose 11.2 % → 1.49 %). Met on
-//!    the Panda and the UR5 (pose and position) at ×1 and ×0.8 and on the package's Jaco 2,
-//!    UR3, Panda and SO-100 (`ucm-robots/tests/table_arms.rs`); not met on the UR10 at ×0.8,
-//!    the friction arms (Z1, xArm7) and under a 1 000 N·m/s torque-rate limit (Panda 8.1 %):
-//!    the tables of docs/bring-your-own-robot.md, "The RFOB on the table task"
+//!    otherwise held there by the RFOB's `(1 − β) A_n q̈` (UR5 pose 11.2 % → 1.49 %). The
+//!    error loops' rates are set apart from the sensor route's: rotation axes
+//!    `C = min(0.15/Δt, 1.5 K)` ([`RFOB_ROTATION_C_RATE`], damps the wrist's ring after the
+//!    impact) and translation axes `C ≤ 0.015/Δt` ([`RFOB_TRANSLATION_C_RATE`]). Met on the
+//!    Panda and the UR5 (pose and position, ×1 and ×0.8, with and without a 1 000 N·m/s
+//!    torque-rate limit) and on the package's Jaco 2, UR3, UR10, Panda and SO-100
+//!    (`ucm-robots/tests/table_arms.rs`); not met on the arms whose URDFs declare joint
+//!    Coulomb friction (Z1, xArm7: a sticking joint's friction is not a function of its
+//!    signals): the tables of docs/bring-your-own-robot.md, "The RFOB on the table task"
 //!    (`rule_sweep -- DIR --rfob`).
 //!
 //! The contact side is fixed, not derived: `ρ D_en = 1` (α = 1 in both modes, (15)) with
