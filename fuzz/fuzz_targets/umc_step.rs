@@ -73,6 +73,9 @@ fuzz_target!(|data: &[u8]| {
         if b.byte() % 2 == 0 {
             p.torque_limit[i] = b.pos(100.0);
         }
+        if b.byte() % 4 == 0 {
+            p.torque_rate_limit[i] = b.pos(1000.0);
+        }
     }
     p.law = match b.byte() % 3 {
         0 => ConvergenceLaw::Exponential,
@@ -94,6 +97,10 @@ fuzz_target!(|data: &[u8]| {
         p.force_source = ForceSource::ReactionObserver {
             bandwidth: b.pos(500.0),
         };
+        // The arm RFOB route's options: the filter order (1-4; 5 is refused) and the
+        // exogenous inertial force.
+        p.rfob_filter_order = 1 + (b.byte() % 5) as usize;
+        p.rfob_exogenous_acceleration = b.byte() % 2 == 0;
     }
     let Ok(umc) = Umc::new(JointSpace { dof: n }, ConstantInertia::diagonal(&mass), p) else {
         return;
