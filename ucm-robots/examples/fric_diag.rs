@@ -26,12 +26,14 @@ use std::rc::Rc;
 use ucm_core::nalgebra::DMatrix;
 use ucm_core::{ForceSource, Kinematics, TorqueModel, Umc, VelocitySource};
 use ucm_kinematics::{ChainDynamics, DynamicsData};
-use ucm_robots::arm::{ArmInertia, ArmOptions, ArmPlant, ArmRobot, ArmScenario, ArmTask};
+use ucm_robots::arm::{
+    ArmInertia, ArmOptions, ArmPlant, ArmReferenceSource, ArmRobot, ArmScenario, ArmTask,
+};
 use ucm_robots::record::RunRecord;
 use ucm_robots::sensors::{Encoder, ForceSensor, JointSensors};
 use ucm_robots::sim::{
-    Bounds, ForceFeed, Guarded, LoopConfig, LoopSensors, Observation, Plant, PlantFault, RefSample,
-    ReferenceSource, Sensed, StepInfo, TaskController, run_loop, umc_step,
+    Bounds, ForceFeed, Guarded, LoopConfig, LoopSensors, Observation, Plant, PlantFault, Sensed,
+    StepInfo, TaskController, run_loop, umc_step,
 };
 use ucm_robots::table::table_metrics;
 
@@ -228,23 +230,6 @@ impl Plant for DiagPlant {
     }
 }
 
-struct Reference {
-    f: ucm_robots::arm::ReferenceFn,
-    x0: Vec<f64>,
-    m: usize,
-    z0: f64,
-}
-
-impl ReferenceSource for Reference {
-    fn sample(&self) -> RefSample {
-        RefSample::new(self.x0.len(), self.m)
-    }
-    fn at(&self, t: f64, r: &mut RefSample) {
-        r.position[2] = self.z0;
-        (self.f)(t, &self.x0, r);
-    }
-}
-
 fn arg(args: &[String], name: &str) -> Option<String> {
     args.iter()
         .position(|a| a == name)
@@ -380,12 +365,7 @@ fn run(
             max_depth: f64::INFINITY,
         },
     };
-    let reference = Reference {
-        f: s.reference.clone(),
-        x0,
-        m: dims.task,
-        z0: p0.z,
-    };
+    let reference = ArmReferenceSource::new(s.reference.clone(), x0, dims.task, p0.z);
     let mut rec = run_loop(
         &mut plant,
         &mut ctrl,

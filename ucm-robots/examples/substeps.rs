@@ -4,16 +4,8 @@
 //! ```sh
 //! cargo run --release -p ucm-robots --example substeps [-- N ...]   # default: 1 2
 //! ```
+use ucm_robots::output::SUMMARY_METRICS;
 use ucm_robots::scenario::{ForceFeed, Scenario, ScenarioOptions, run_scenario};
-
-const KEYS: [&str; 6] = [
-    "free_rms_position_error_m",
-    "force_rms_error_rel",
-    "peak_force_ratio",
-    "settle_time_s",
-    "chatter_tv_per_s",
-    "max_abs_torque_nm",
-];
 
 fn main() {
     let ns: Vec<usize> = std::env::args()
@@ -21,8 +13,8 @@ fn main() {
         .map(|a| a.parse().expect("substeps: a positive integer"))
         .collect();
     let ns = if ns.is_empty() { vec![1, 2] } else { ns };
-    println!("| run | substeps | {} |", KEYS.join(" | "));
-    println!("|---|---:|{}", "---:|".repeat(KEYS.len()));
+    println!("| run | substeps | {} |", SUMMARY_METRICS.join(" | "));
+    println!("|---|---:|{}", "---:|".repeat(SUMMARY_METRICS.len()));
     for s in [Scenario::exp1(), Scenario::exp2(), Scenario::exp3()] {
         for src in [ForceFeed::Sensor, ForceFeed::Rfob] {
             let run = |substeps: usize| {
@@ -38,14 +30,14 @@ fn main() {
                 m.get(k).copied().unwrap_or(f64::NAN)
             };
             let name = format!("{} {}", s.name, src.name());
-            let row: Vec<String> = KEYS
+            let row: Vec<String> = SUMMARY_METRICS
                 .iter()
                 .map(|k| format!("{:.4e}", cell(&reference, k)))
                 .collect();
             println!("| {name} | 10 | {} |", row.join(" | "));
             for &n in &ns {
                 let m = run(n);
-                let row: Vec<String> = KEYS
+                let row: Vec<String> = SUMMARY_METRICS
                     .iter()
                     .map(|k| {
                         let (a, b) = (cell(&m, k), cell(&reference, k));

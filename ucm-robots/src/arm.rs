@@ -1421,11 +1421,19 @@ impl Plant for ArmPlant {
 
 /// The reference source of an arm run: the scenario's [`ReferenceFn`] at its initial task
 /// coordinates; the tool's z reference of the planar task is its initial z.
-struct ArmReferenceSource {
+pub struct ArmReferenceSource {
     f: ReferenceFn,
     x0: Vec<f64>,
     m: usize,
     z0: f64,
+}
+
+impl ArmReferenceSource {
+    /// The reference `f` from the initial task coordinates `x0` (m, rad) for `m` task axes,
+    /// with the tool's initial height `z0` (m).
+    pub fn new(f: ReferenceFn, x0: Vec<f64>, m: usize, z0: f64) -> Self {
+        Self { f, x0, m, z0 }
+    }
 }
 
 impl ReferenceSource for ArmReferenceSource {
