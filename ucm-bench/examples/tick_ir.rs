@@ -3,7 +3,8 @@
 //! are `(Ir(N₂) − Ir(N₁)) / (N₂ − N₁)`, so set-up cancels).
 //!
 //! `cargo run --release -p ucm-bench --example tick_ir -- WORKLOAD N`, with `WORKLOAD` one of
-//! `pantograph`, `panda_const`, `panda_model` (one kinematic pass for `x`, `J` and `A_n(q)`),
+//! `pantograph` (inputs from a table), `pantograph_synth` (inputs computed in the loop from
+//! `t`, the measurement until Dec 20 2026), `panda_const`, `panda_model` (one kinematic pass for `x`, `J` and `A_n(q)`),
 //! `panda_model_2pass` (the same with the inertia's own pass).
 
 use std::process::ExitCode;
@@ -13,7 +14,9 @@ use ucm_bench::{PandaTick, PantographTick, Workload};
 fn main() -> ExitCode {
     let mut args = std::env::args().skip(1);
     let (Some(name), Some(n)) = (args.next(), args.next()) else {
-        eprintln!("usage: tick_ir pantograph|panda_const|panda_model|panda_model_2pass N");
+        eprintln!(
+            "usage: tick_ir pantograph|pantograph_synth|panda_const|panda_model|panda_model_2pass N"
+        );
         return ExitCode::from(2);
     };
     let Ok(n) = n.parse::<usize>() else {
@@ -22,6 +25,7 @@ fn main() -> ExitCode {
     };
     let mut w: Box<dyn Workload> = match name.as_str() {
         "pantograph" => Box::new(PantographTick::new()),
+        "pantograph_synth" => Box::new(PantographTick::synthesized()),
         "panda_const" => Box::new(PandaTick::constant()),
         "panda_model" => Box::new(PandaTick::model()),
         "panda_model_2pass" => Box::new(PandaTick::model_two_passes()),

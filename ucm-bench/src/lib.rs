@@ -32,19 +32,59 @@ pub fn models_dir() -> PathBuf {
 pub trait Workload {
     /// Runs one iteration (one tick, or one FK + Jacobian).
     fn run(&mut self, k: usize);
+
+    /// How many iterations so far returned an error (a tick refused its input or faulted),
+    /// so that a benchmark cannot silently time an error path; 0 for workloads that cannot
+    /// fail.
+    fn failures(&self) -> usize {
+        0
+    }
 }
 
+/// Length of [`PantographTick`]'s table of tick inputs (0.2 s at 200 µs; the trajectory is
+/// periodic over it, so cycling through it has no jump).
+pub const PANTOGRAPH_INPUT_TICKS: usize = 1000;
+
 /// The pantograph with Table 1 gains, analytic kinematics, constant diagonal inertia.
+///
+/// [`PantographTick::new`] feeds the tick from a table of inputs computed at set-up (joint
+/// angles, reference position and velocity along a periodic trajectory), so that the time
+/// measured is the controller's `Umc::step` and not the `sin`/`cos` that synthesise its input;
+/// Pinocchio's benchmarks time their algorithms on precomputed states the same way.
+/// [`PantographTick::synthesized`] is the workload as it was before issue 15's last round: the
+/// input computed in the loop from `t` (two `sin` and one `sin_cos`, ≈ 290 instructions per
+/// tick), kept so that earlier measurements can be repeated.
 pub struct PantographTick {
     umc: Umc<Pantograph, ConstantInertia>,
     state: UmcState<Pantograph, ConstantInertia, ()>,
     out: TickOutput,
     q0: [f64; 2],
+    /// Per tick: `q₁, q₂, x_ref, ẋ_ref` of the first axis (the second axis' reference is
+    /// constant); empty for [`PantographTick::synthesized`].
+    inputs: Vec<[f64; 4]>,
+    failures: usize,
 }
 
 impl PantographTick {
-    /// Builds the workload at the paper's reference start point.
+    /// Builds the workload at the paper's reference start point, its inputs tabulated: the
+    /// joints dithered by ±0.1 mrad and the reference moving by ±1 mm along x, both at
+    /// 5 Hz, over [`PANTOGRAPH_INPUT_TICKS`] ticks of 200 µs.
     pub fn new() -> Self {
+        let mut w = Self::synthesized();
+        let omega = 2.0 * std::f64::consts::PI / (PANTOGRAPH_INPUT_TICKS as f64 * 200e-6);
+        w.inputs = (0..PANTOGRAPH_INPUT_TICKS)
+            .map(|k| {
+                let (s, c) = (omega * k as f64 * 200e-6).sin_cos();
+                let d = 1e-4 * s;
+                [w.q0[0] + d, w.q0[1] - d, 1e-3 * s, 1e-3 * omega * c]
+            })
+            .collect();
+        w
+    }
+
+    /// The workload with its input computed in the loop from `t` (the measurement of
+    /// `pantograph_tick_ns` until Dec 20 2026; `tick_ir pantograph_synth`).
+    pub fn synthesized() -> Self {
         let pan = Pantograph::default();
         let q0 = pan.inverse([0.0, 0.25]).expect("reachable");
         let mut p = UmcParams::paper_table1();
@@ -57,6 +97,8 @@ impl PantographTick {
             state,
             out,
             q0,
+            inputs: Vec::new(),
+            failures: 0,
         }
     }
 }
@@ -69,21 +111,40 @@ impl Default for PantographTick {
 
 impl Workload for PantographTick {
     fn run(&mut self, k: usize) {
-        let t = k as f64 * 200e-6;
-        let d = 1e-4 * (t * 7.0).sin();
-        let q = [self.q0[0] + d, self.q0[1] - d];
+        let (q, x_ref, xd_ref) = match self.inputs.get(k % PANTOGRAPH_INPUT_TICKS) {
+            Some(&[q1, q2, x, xd]) => ([q1, q2], [x, 0.26], [xd, 0.0]),
+            None => {
+                let t = k as f64 * 200e-6;
+                let d = 1e-4 * (t * 7.0).sin();
+                (
+                    [self.q0[0] + d, self.q0[1] - d],
+                    [0.03 * t.sin(), 0.26],
+                    [0.03 * t.cos(), 0.0],
+                )
+            }
+        };
         let input = TickInput {
             q: &q,
             qd: &[0.01, -0.01],
-            x_ref: &[0.03 * t.sin(), 0.26],
-            xd_ref: &[0.03 * t.cos(), 0.0],
+            x_ref: &x_ref,
+            xd_ref: &xd_ref,
             xdd_ref: &[0.0, 0.0],
             f_pos: &[2.0, 2.0],
             f_neg: &[-2.0, -2.0],
             force: Some(&[0.0, 0.1]),
             dt: 200e-6,
         };
-        let _ = self.umc.step(&mut self.state, &input, &mut self.out);
+        if self
+            .umc
+            .step(&mut self.state, &input, &mut self.out)
+            .is_err()
+        {
+            self.failures += 1;
+        }
+    }
+
+    fn failures(&self) -> usize {
+        self.failures
     }
 }
 
@@ -99,11 +160,24 @@ pub const PANDA_Q: [f64; 7] = [0.1, -0.5, 0.2, -2.0, 0.1, 1.6, 0.7];
 
 /// The Panda with a 6-D pose task; inertia constant (the diagonal of A(q₀)) or from the model
 /// (CRBA every tick).
+///
+/// The joint angles move along the same 1000-tick dither as before Dec 23 2026, its
+/// `1e-4 sin(0.0063 k)` tabulated at set-up (so the inputs are bitwise the earlier ones
+/// and the `sin` is not timed with the tick).
 pub struct PandaTick<I: ucm_core::NominalInertia, K: Kinematics = Pose6> {
     umc: Umc<K, I>,
     state: UmcState<K, I, ()>,
     out: TickOutput,
     x_ref: [f64; 7],
+    dither: Vec<f64>,
+    failures: usize,
+}
+
+/// The Panda workloads' joint dither, one value per tick of its 1000-tick cycle.
+fn panda_dither() -> Vec<f64> {
+    (0..1000)
+        .map(|k| 1e-4 * (k as f64 * 0.0063).sin())
+        .collect()
 }
 
 fn panda_params() -> UmcParams {
@@ -145,6 +219,8 @@ impl PandaTick<ConstantInertia> {
             state,
             out,
             x_ref,
+            dither: panda_dither(),
+            failures: 0,
         }
     }
 }
@@ -164,6 +240,8 @@ impl PandaTick<KinematicsInertia, Pose6Dynamics> {
             state,
             out,
             x_ref,
+            dither: panda_dither(),
+            failures: 0,
         }
     }
 }
@@ -189,13 +267,15 @@ impl PandaTick<ModelInertia> {
             state,
             out,
             x_ref,
+            dither: panda_dither(),
+            failures: 0,
         }
     }
 }
 
 impl<I: ucm_core::NominalInertia, K: Kinematics> Workload for PandaTick<I, K> {
     fn run(&mut self, k: usize) {
-        let d = 1e-4 * ((k % 1000) as f64 * 0.0063).sin();
+        let d = self.dither.get(k % 1000).copied().unwrap_or(0.0);
         let mut q = PANDA_Q;
         for (i, qi) in q.iter_mut().enumerate() {
             *qi += d * (i as f64 + 1.0);
@@ -211,7 +291,17 @@ impl<I: ucm_core::NominalInertia, K: Kinematics> Workload for PandaTick<I, K> {
             force: Some(&[0.0, 0.0, 1.0, 0.0, 0.0, 0.0]),
             dt: 1e-3,
         };
-        let _ = self.umc.step(&mut self.state, &input, &mut self.out);
+        if self
+            .umc
+            .step(&mut self.state, &input, &mut self.out)
+            .is_err()
+        {
+            self.failures += 1;
+        }
+    }
+
+    fn failures(&self) -> usize {
+        self.failures
     }
 }
 
@@ -539,7 +629,7 @@ pub fn allocations(w: &mut dyn Workload, iterations: usize) -> usize {
 /// The numbers `ucm bench --json` prints (keys as named by the performance issue).
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Report {
-    /// Median pantograph tick, ns.
+    /// Median pantograph tick, ns (inputs from [`PantographTick`]'s table: `Umc::step` alone).
     pub pantograph_tick_ns: f64,
     /// Median Panda tick with constant inertia, ns.
     pub panda_tick_const_inertia_ns: f64,
