@@ -471,7 +471,9 @@ impl PantographPlant {
         let pc = p.proximal.com;
         let dc = p.distal.com;
         let prox = [0, 1].map(|i| [pc * -g.cq[i][1], pc * g.cq[i][0]]);
-        let dist = [0, 1].map(|i| {
+        // Written out per link (not `[0, 1].map`): the compiler did not inline the array
+        // map's closure here (2.6 M instructions per simulated second of Exp-1 in calls).
+        let dist_of = |i: usize| {
             let de = rot90(g.cq[i]);
             let dn = [dc * -g.u[i][1], dc * g.u[i][0]];
             let tj = g.theta_jac[i];
@@ -483,7 +485,8 @@ impl PantographPlant {
             jv[0][i] += p.l1 * de[0];
             jv[1][i] += p.l1 * de[1];
             jv
-        });
+        };
+        let dist = [dist_of(0), dist_of(1)];
         BodyJacobians { prox, dist }
     }
 
