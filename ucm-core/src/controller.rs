@@ -135,11 +135,20 @@ pub struct Umc<K, I, M = ()> {
 /// sized once; a state belongs to the controller that made it
 /// ([`TickError::StateBuffers`] otherwise).
 pub struct UmcState<K: Kinematics, I: NominalInertia, M: TorqueModel> {
+    /// Everything but the `f64` vectors.
+    core: StateCore<K, I, M>,
+    /// The `f64` vectors, one allocation of [`Layout::len`] entries cut by
+    /// [`StateVecs::split`].
+    arena: Vec<f64>,
+}
+
+/// The part of a [`UmcState`] that is not one of its `f64` vectors.
+struct StateCore<K: Kinematics, I: NominalInertia, M: TorqueModel> {
     kin_scratch: K::Scratch,
     inertia_scratch: I::Scratch,
     model_scratch: M::Scratch,
-    n: usize,
-    m: usize,
+    /// The lengths the arena was made for.
+    layout: Layout,
     initialized: bool,
     /// `false` after a failed tick: the next tick re-synchronises the finite differences
     /// instead of advancing the observers.
@@ -147,14 +156,7 @@ pub struct UmcState<K: Kinematics, I: NominalInertia, M: TorqueModel> {
     has_model: bool,
     /// Period the filter coefficients were computed for.
     coeff_dt: f64,
-    a_dob: Vec<f64>,
     a_rfob: f64,
-    /// σ-observer poles for α = 1 and α = ρ D_en (per task axis or per joint).
-    a_sigma_free: Vec<f64>,
-    a_sigma_sat: Vec<f64>,
-    /// The poles and loop gains of this tick's σ-observer, per axis.
-    a_sigma: Vec<f64>,
-    alpha_sigma: Vec<f64>,
     jac: DMatrix<f64>,
     inertia: InertiaFactor,
     /// `W` of [`stages::consistent_inverse_factored`] (n × m): `A_n⁻¹ Jᵀ` for a diagonal
@@ -164,143 +166,304 @@ pub struct UmcState<K: Kinematics, I: NominalInertia, M: TorqueModel> {
     mm: DMatrix<f64>,
     /// `J Jᵀ + λ² I`, factored (RFOB force mapping).
     jj: DMatrix<f64>,
-    qd_prev: Vec<f64>,
-    torque_prev: Vec<f64>,
-    /// The torque before `torque_prev` (for [`VelocitySource::FilteredDifference`]).
-    torque_prev2: Vec<f64>,
-    /// The torque the DOB compares the measured acceleration with (filtered like the
-    /// velocity estimate).
-    torque_ref: Vec<f64>,
     /// Pole of the velocity estimator's filter.
     a_vel: f64,
-    qdd_meas: Vec<f64>,
-    t_ext_hat: Vec<f64>,
-    /// The inner sections of an `N`-th order RFOB low-pass ([`UmcParams::rfob_filter_order`]),
-    /// `n (N − 1)` entries, and their values before this tick (restored after a fault).
-    rfob_sections: Vec<f64>,
-    rfob_sections_hold: Vec<f64>,
     /// The axis modes of the last good tick ([`UmcParams::rfob_exogenous_acceleration`]).
     mode_prev: Vec<AxisMode>,
-    /// The unlimited command `A_n q̈_des + T̂_dis` of the last two ticks and its
-    /// velocity-consistent filter (as `torque_ref`), for the same option.
-    torque_cmd_prev: Vec<f64>,
-    torque_cmd_prev2: Vec<f64>,
-    torque_cmd_ref: Vec<f64>,
-    model_buf: Vec<f64>,
-    tmp_n: Vec<f64>,
-    tmp_n2: Vec<f64>,
-    tmp_m: Vec<f64>,
-    posture: Vec<f64>,
-    sigma_prev: Vec<f64>,
-    /// Acceleration fed to the σ-observer last tick: task (consistent) or joint (literal).
-    u_prev: Vec<f64>,
-    /// Known part of σ̇_dis (16) this tick and last tick (consistent mode).
-    known: Vec<f64>,
-    known_prev: Vec<f64>,
-    sigma_dis_hat: Vec<f64>,
-    t_dis_hat: Vec<f64>,
-    /// Soft-start offset of the internal reference from the commanded one (task tangent
-    /// space).
-    offset: Vec<f64>,
-    /// Its rate.
-    delta_dot: Vec<f64>,
     /// `α^q = Jᵀ diag(α^x) J + λ²I`, factored ([`TaskAlpha::PaperLiteral`]; n × n).
     alpha_q: DMatrix<f64>,
-    /// The observers' estimates before this tick, restored after a numerical fault.
-    t_dis_hold: Vec<f64>,
-    t_ext_hold: Vec<f64>,
-    sigma_hold: Vec<f64>,
-    /// The torque applied before this tick, restored after a numerical fault (the safe
-    /// torque is rate-limited against it).
-    torque_hold: Vec<f64>,
-    /// Stiffness scheduling, per task axis: the position as the integral of ẋ, its and the
-    /// force's low-passes (the high-pass reference), the averaged products `F̃x̃` and `x̃²`,
-    /// the estimate `K̂_e`, and the low-passed task velocity (the virtual damping acts on `ẋ`
-    /// minus it).
-    x_int: Vec<f64>,
-    x_lp: Vec<f64>,
-    f_lp: Vec<f64>,
-    fx_avg: Vec<f64>,
-    ff_avg: Vec<f64>,
-    xx_avg: Vec<f64>,
-    k_hat: Vec<f64>,
-    xd_lp: Vec<f64>,
-    /// The joint positions last tick and the task velocity from their difference, low-passed
-    /// (`StiffnessScheduling::damping_velocity_bandwidth`).
-    q_last: Vec<f64>,
-    xd_diff: Vec<f64>,
-    /// RFOB friction correction ([`crate::FrictionAdaptation`]): the learned Coulomb
-    /// amplitude `ĉ` per joint (N·m, N), its value before this tick (restored after a
-    /// numerical fault), the corrected estimate `T̂_e − ĉ φ`, and the time every task axis has
-    /// been in position mode (s).
-    c_hat: Vec<f64>,
-    c_hat_hold: Vec<f64>,
-    t_ext_corr: Vec<f64>,
+    /// The time every task axis has been in position mode (s), for the RFOB friction
+    /// correction (see `c_hat` of [`StateVecs`]).
     free_time: f64,
-    /// Snapshots of `ĉ` taken every `hold` of free motion (the newer and the one before); a
-    /// change to force mode rolls `ĉ` back to the older one, so that what was learned from an
-    /// impact that happened in position mode is forgotten. `snap_time` counts to `hold`.
-    c_snap: Vec<f64>,
-    c_snap_prev: Vec<f64>,
+    /// Counts to `hold` between two snapshots of `ĉ` (see `c_snap` of [`StateVecs`]).
     snap_time: f64,
 }
 
+/// The lengths of a [`UmcState`]'s vectors: `n` joints, `m` task axes, `sig` entries of the
+/// σ-observer (`m`, or `n` for [`TaskAlpha::PaperLiteral`]) and `sections` entries of the
+/// RFOB filter's inner sections (`n (N − 1)`, [`UmcParams::rfob_filter_order`] `N`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Layout {
+    n: usize,
+    m: usize,
+    sig: usize,
+    sections: usize,
+}
+
+impl Layout {
+    /// The stride of a σ block, `max(n, m)`: unlike `sig` (which depends on the parameters)
+    /// a literal in the sized tick, so that every block but the RFOB sections sits at an
+    /// offset known at compile time.
+    #[inline(always)]
+    fn sigma_stride(self) -> usize {
+        self.n.max(self.m)
+    }
+
+    /// The entries before the RFOB sections (`None` on overflow).
+    #[inline(always)]
+    fn fixed_len(self) -> Option<usize> {
+        let joint = StateVecs::<&[f64]>::PER_JOINT.checked_mul(self.n)?;
+        let axis = StateVecs::<&[f64]>::PER_AXIS.checked_mul(self.m)?;
+        let sigma = StateVecs::<&[f64]>::PER_SIGMA.checked_mul(self.sigma_stride())?;
+        joint.checked_add(axis)?.checked_add(sigma)
+    }
+
+    /// The arena's length (`None` on overflow).
+    fn len(self) -> Option<usize> {
+        let sections = StateVecs::<&[f64]>::PER_SECTIONS.checked_mul(self.sections)?;
+        self.fixed_len()?.checked_add(sections)
+    }
+}
+
+/// A slice that can be cut in two, shared or mutable (for [`StateVecs::split`]).
+trait Cut: Sized {
+    /// The first `at` entries and the rest, `None` if there are fewer than `at`.
+    fn cut(self, at: usize) -> Option<(Self, Self)>;
+}
+
+impl Cut for &[f64] {
+    #[inline(always)]
+    fn cut(self, at: usize) -> Option<(Self, Self)> {
+        self.split_at_checked(at)
+    }
+}
+
+impl Cut for &mut [f64] {
+    #[inline(always)]
+    fn cut(self, at: usize) -> Option<(Self, Self)> {
+        self.split_at_mut_checked(at)
+    }
+}
+
+/// Declares [`StateVecs`], the named slices of a [`UmcState`]'s arena, from the list of its
+/// blocks in arena order, and [`StateVecs::split`].
+macro_rules! state_vecs {
+    (
+        per_joint { $($(#[$jd:meta])* $j:ident,)* }
+        per_axis { $($(#[$ad:meta])* $a:ident,)* }
+        per_sigma { $($(#[$sd:meta])* $s:ident,)* }
+        per_section { $($(#[$xd:meta])* $x:ident,)* }
+    ) => {
+        /// The `f64` vectors of a [`UmcState`], cut from its one allocation (the arena) once
+        /// per tick, so that in the sized tick the offsets are compile-time functions of the
+        /// literal `n`, `m` and a single length check covers them.
+        ///
+        /// Arena layout, in this order: the per-joint blocks (`n` entries each), the per-axis
+        /// blocks (`m` each), the σ blocks (stride `max(n, m)`, the first
+        /// [`Layout`]`::sig` used), then the RFOB filter sections (`n (N − 1)` each).
+        /// `S` is `&[f64]` or `&mut [f64]`.
+        struct StateVecs<S> {
+            $($(#[$jd])* $j: S,)*
+            $($(#[$ad])* $a: S,)*
+            $($(#[$sd])* $s: S,)*
+            $($(#[$xd])* $x: S,)*
+        }
+
+        impl<S: Cut> StateVecs<S> {
+            const PER_JOINT: usize = [$(stringify!($j)),*].len();
+            const PER_AXIS: usize = [$(stringify!($a)),*].len();
+            const PER_SIGMA: usize = [$(stringify!($s)),*].len();
+            const PER_SECTIONS: usize = [$(stringify!($x)),*].len();
+
+            /// Cuts an arena of `layout` into its vectors (`None` if it is too short).
+            #[inline(always)]
+            fn split(arena: S, layout: Layout) -> Option<Self> {
+                let Layout { n, m, sig, sections } = layout;
+                let stride = layout.sigma_stride();
+                let (fixed, rest) = arena.cut(layout.fixed_len()?)?;
+                let (joint, fixed) = fixed.cut(Self::PER_JOINT * n)?;
+                let (axis, sigma) = fixed.cut(Self::PER_AXIS * m)?;
+                $(let ($j, joint) = joint.cut(n)?;)*
+                $(let ($a, axis) = axis.cut(m)?;)*
+                $(
+                    let ($s, sigma) = sigma.cut(stride)?;
+                    let ($s, _) = $s.cut(sig)?;
+                )*
+                $(let ($x, rest) = rest.cut(sections)?;)*
+                let _ = (joint, axis, sigma, rest);
+                Some(Self {
+                    $($j,)*
+                    $($a,)*
+                    $($s,)*
+                    $($x,)*
+                })
+            }
+        }
+    };
+}
+
+state_vecs! {
+    per_joint {
+        a_dob,
+        qd_prev,
+        torque_prev,
+        /// The torque before `torque_prev` (for [`VelocitySource::FilteredDifference`]).
+        torque_prev2,
+        /// The torque the DOB compares the measured acceleration with (filtered like the
+        /// velocity estimate).
+        torque_ref,
+        qdd_meas,
+        t_ext_hat,
+        /// The unlimited command `A_n q̈_des + T̂_dis` of the last two ticks and its
+        /// velocity-consistent filter (as `torque_ref`), for
+        /// [`UmcParams::rfob_exogenous_acceleration`].
+        torque_cmd_prev,
+        torque_cmd_prev2,
+        torque_cmd_ref,
+        model_buf,
+        tmp_n,
+        tmp_n2,
+        posture,
+        t_dis_hat,
+        /// The observers' estimates before this tick, restored after a numerical fault (with
+        /// `sigma_hold` and `rfob_sections_hold`).
+        t_dis_hold,
+        t_ext_hold,
+        /// The torque applied before this tick, restored after a numerical fault (the safe
+        /// torque is rate-limited against it).
+        torque_hold,
+        /// The joint positions last tick (for `xd_diff`).
+        q_last,
+        /// RFOB friction correction ([`crate::FrictionAdaptation`]): the learned Coulomb
+        /// amplitude `ĉ` per joint (N·m, N), its value before this tick (restored after a
+        /// numerical fault), the corrected estimate `T̂_e − ĉ φ` (and `free_time` of the
+        /// state, the time every task axis has been in position mode).
+        c_hat,
+        c_hat_hold,
+        t_ext_corr,
+        /// Snapshots of `ĉ` taken every `hold` of free motion (the newer and the one before);
+        /// a change to force mode rolls `ĉ` back to the older one, so that what was learned
+        /// from an impact that happened in position mode is forgotten. `snap_time` of the
+        /// state counts to `hold`.
+        c_snap,
+        c_snap_prev,
+    }
+    per_axis {
+        tmp_m,
+        /// Known part of σ̇_dis (16) this tick and last tick (consistent mode).
+        known,
+        known_prev,
+        /// Soft-start offset of the internal reference from the commanded one (task tangent
+        /// space).
+        offset,
+        /// Its rate.
+        delta_dot,
+        /// Stiffness scheduling, per task axis: the position as the integral of ẋ, its and
+        /// the force's low-passes (the high-pass reference), the averaged products `F̃x̃` and
+        /// `x̃²`, the estimate `K̂_e`, and the low-passed task velocity (the virtual damping
+        /// acts on `ẋ` minus it).
+        x_int,
+        x_lp,
+        f_lp,
+        fx_avg,
+        ff_avg,
+        xx_avg,
+        k_hat,
+        xd_lp,
+        /// The task velocity from the difference of `q_last` and `q`, low-passed
+        /// (`StiffnessScheduling::damping_velocity_bandwidth`).
+        xd_diff,
+    }
+    per_sigma {
+        /// σ-observer poles for α = 1 and α = ρ D_en (per task axis or per joint).
+        a_sigma_free,
+        a_sigma_sat,
+        /// The poles and loop gains of this tick's σ-observer, per axis.
+        a_sigma,
+        alpha_sigma,
+        sigma_prev,
+        /// Acceleration fed to the σ-observer last tick: task (consistent) or joint (literal).
+        u_prev,
+        sigma_dis_hat,
+        /// `sigma_dis_hat` before this tick (see `t_dis_hold`).
+        sigma_hold,
+    }
+    per_section {
+        /// The inner sections of an `N`-th order RFOB low-pass
+        /// ([`UmcParams::rfob_filter_order`]), `n (N − 1)` entries, and their values before
+        /// this tick (restored after a fault).
+        rfob_sections,
+        rfob_sections_hold,
+    }
+}
+
+/// The mutable view of a [`UmcState`]'s vectors.
+type VecsMut<'a> = StateVecs<&'a mut [f64]>;
+
 impl<K: Kinematics, I: NominalInertia, M: TorqueModel> UmcState<K, I, M> {
+    /// The vectors, mutably (`None` only if the arena does not match the layout, which
+    /// [`Umc::new_state`] never makes).
+    fn vecs_mut(&mut self) -> Option<(&mut StateCore<K, I, M>, VecsMut<'_>)> {
+        let v = StateVecs::split(&mut self.arena[..], self.core.layout)?;
+        Some((&mut self.core, v))
+    }
+
+    /// The vectors, shared.
+    fn vecs(&self) -> Option<StateVecs<&[f64]>> {
+        StateVecs::split(&self.arena[..], self.core.layout)
+    }
+
     /// Forgets all observer state; the next tick starts as the first one did. The last torque
     /// is kept, so the torque-rate limit stays continuous across a reset.
     pub fn reset(&mut self) {
-        self.initialized = false;
-        self.synced = false;
-        for v in [
-            &mut self.t_dis_hat,
-            &mut self.t_ext_hat,
-            &mut self.rfob_sections,
-            &mut self.sigma_dis_hat,
-            &mut self.u_prev,
-            &mut self.known_prev,
-            &mut self.fx_avg,
-            &mut self.ff_avg,
-            &mut self.xx_avg,
-            &mut self.c_hat,
-            &mut self.c_snap,
-            &mut self.c_snap_prev,
+        let Some((st, v)) = self.vecs_mut() else {
+            return;
+        };
+        st.initialized = false;
+        st.synced = false;
+        for w in [
+            v.t_dis_hat,
+            v.t_ext_hat,
+            v.rfob_sections,
+            v.sigma_dis_hat,
+            v.u_prev,
+            v.known_prev,
+            v.fx_avg,
+            v.ff_avg,
+            v.xx_avg,
+            v.c_hat,
+            v.c_snap,
+            v.c_snap_prev,
         ] {
-            v.fill(0.0);
+            w.fill(0.0);
         }
-        self.free_time = 0.0;
-        self.snap_time = 0.0;
+        st.free_time = 0.0;
+        st.snap_time = 0.0;
         // K̂_e back to the nominal stiffness: `xx_avg = 0` makes the next tick use `K_en`.
-        self.k_hat.fill(0.0);
+        v.k_hat.fill(0.0);
     }
 
     /// Tells the state which torque was applied last tick (when something after the
     /// controller replaced its output), so that the DOB and the torque-rate limit use it.
     /// Ignored if `torque` has the wrong length or a non-finite entry.
     pub fn set_previous_torque(&mut self, torque: &[f64]) {
-        if torque.len() == self.n && torque.iter().all(|t| t.is_finite()) {
-            self.torque_prev.copy_from_slice(torque);
+        if let Some((_, v)) = self.vecs_mut()
+            && torque.len() == v.torque_prev.len()
+            && torque.iter().all(|t| t.is_finite())
+        {
+            v.torque_prev.copy_from_slice(torque);
         }
     }
 
     /// The torque output last tick (N·m, N), the reference of the torque-rate limit.
     pub fn previous_torque(&self) -> &[f64] {
-        &self.torque_prev
+        self.vecs().map_or(&[], |v| v.torque_prev)
     }
 
     /// The DOB estimate `T̂_dis` of (3) (N·m, N).
     pub fn t_dis_hat(&self) -> &[f64] {
-        &self.t_dis_hat
+        self.vecs().map_or(&[], |v| v.t_dis_hat)
     }
 
     /// The Coulomb amplitude correction `ĉ` learned by the RFOB's friction adaptation
     /// ([`crate::FrictionAdaptation`]), per joint, N·m (N); zeros while it is off.
     pub fn rfob_friction_amplitude(&self) -> &[f64] {
-        &self.c_hat
+        self.vecs().map_or(&[], |v| v.c_hat)
     }
 
     /// The kinematics provider's scratch.
     pub fn kinematics_scratch(&mut self) -> &mut K::Scratch {
-        &mut self.kin_scratch
+        &mut self.core.kin_scratch
     }
 }
 
@@ -397,6 +560,17 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         }
     }
 
+    /// The lengths of the vectors of a state of this controller.
+    #[inline(always)]
+    fn layout(&self, n: usize, m: usize) -> Layout {
+        Layout {
+            n,
+            m,
+            sig: self.sigma_len(),
+            sections: n * (self.params.rfob_filter_order - 1),
+        }
+    }
+
     /// Allocates a state: every buffer a tick writes, the observers at rest, and the
     /// providers' scratch (`new_scratch` of each). Call once per robot the controller runs;
     /// the first [`step`](Umc::step) on it starts the observers.
@@ -405,88 +579,45 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         let KinematicsDims {
             dof: n, task: m, ..
         } = self.dims;
-        let sig_len = self.sigma_len();
+        let layout = self.layout(n, m);
         let mut inertia = InertiaFactor::new(n);
         if let Some(a_n) = &self.a_n0 {
             inertia.matrix_mut().copy_from(a_n);
         } else {
             inertia.clear();
         }
+        // Zero but for the loop gains (1) and a given posture. `len` overflows only for
+        // dimensions no allocation could hold.
+        let mut arena = vec![0.0; layout.len().unwrap_or(0)];
+        if let Some(v) = StateVecs::split(&mut arena[..], layout) {
+            v.alpha_sigma.fill(1.0);
+            if let Some(posture) = &self.params.null_space.posture {
+                v.posture.copy_from_slice(posture);
+            }
+        }
         UmcState {
-            kin_scratch: self.kin.new_scratch(),
-            inertia_scratch: self.inertia.new_scratch(),
-            model_scratch: self.model.new_scratch(),
-            n,
-            m,
-            initialized: false,
-            synced: false,
-            has_model: false,
-            coeff_dt: f64::NAN,
-            a_dob: vec![0.0; n],
-            a_rfob: 0.0,
-            a_sigma_free: vec![0.0; sig_len],
-            a_sigma_sat: vec![0.0; sig_len],
-            a_sigma: vec![0.0; sig_len],
-            alpha_sigma: vec![1.0; sig_len],
-            jac: DMatrix::zeros(m, n),
-            inertia,
-            y: DMatrix::zeros(n, m),
-            mm: DMatrix::zeros(m, m),
-            jj: DMatrix::zeros(m, m),
-            qd_prev: vec![0.0; n],
-            torque_prev: vec![0.0; n],
-            torque_prev2: vec![0.0; n],
-            torque_ref: vec![0.0; n],
-            a_vel: 0.0,
-            qdd_meas: vec![0.0; n],
-            t_ext_hat: vec![0.0; n],
-            rfob_sections: vec![0.0; n * (self.params.rfob_filter_order - 1)],
-            rfob_sections_hold: vec![0.0; n * (self.params.rfob_filter_order - 1)],
-            mode_prev: vec![AxisMode::Position; m],
-            torque_cmd_prev: vec![0.0; n],
-            torque_cmd_prev2: vec![0.0; n],
-            torque_cmd_ref: vec![0.0; n],
-            model_buf: vec![0.0; n],
-            tmp_n: vec![0.0; n],
-            tmp_n2: vec![0.0; n],
-            tmp_m: vec![0.0; m],
-            posture: self
-                .params
-                .null_space
-                .posture
-                .clone()
-                .unwrap_or(vec![0.0; n]),
-            sigma_prev: vec![0.0; sig_len],
-            u_prev: vec![0.0; sig_len],
-            known: vec![0.0; m],
-            known_prev: vec![0.0; m],
-            sigma_dis_hat: vec![0.0; sig_len],
-            t_dis_hat: vec![0.0; n],
-            offset: vec![0.0; m],
-            delta_dot: vec![0.0; m],
-            alpha_q: DMatrix::zeros(n, n),
-            t_dis_hold: vec![0.0; n],
-            t_ext_hold: vec![0.0; n],
-            sigma_hold: vec![0.0; sig_len],
-            torque_hold: vec![0.0; n],
-            x_int: vec![0.0; m],
-            x_lp: vec![0.0; m],
-            f_lp: vec![0.0; m],
-            fx_avg: vec![0.0; m],
-            ff_avg: vec![0.0; m],
-            xx_avg: vec![0.0; m],
-            // 0: the first tick sets the estimate with no data (`K_en`).
-            k_hat: vec![0.0; m],
-            xd_lp: vec![0.0; m],
-            q_last: vec![0.0; n],
-            xd_diff: vec![0.0; m],
-            c_hat: vec![0.0; n],
-            c_hat_hold: vec![0.0; n],
-            t_ext_corr: vec![0.0; n],
-            free_time: 0.0,
-            c_snap: vec![0.0; n],
-            c_snap_prev: vec![0.0; n],
-            snap_time: 0.0,
+            core: StateCore {
+                kin_scratch: self.kin.new_scratch(),
+                inertia_scratch: self.inertia.new_scratch(),
+                model_scratch: self.model.new_scratch(),
+                layout,
+                initialized: false,
+                synced: false,
+                has_model: false,
+                coeff_dt: f64::NAN,
+                a_rfob: 0.0,
+                jac: DMatrix::zeros(m, n),
+                inertia,
+                y: DMatrix::zeros(n, m),
+                mm: DMatrix::zeros(m, m),
+                jj: DMatrix::zeros(m, m),
+                a_vel: 0.0,
+                mode_prev: vec![AxisMode::Position; m],
+                alpha_q: DMatrix::zeros(n, n),
+                free_time: 0.0,
+                snap_time: 0.0,
+            },
+            arena,
         }
     }
 
@@ -519,12 +650,26 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         }
     }
 
-    fn state_fits(&self, st: &UmcState<K, I, M>) -> bool {
-        st.n == self.dims.dof
-            && st.m == self.dims.task
-            && st.sigma_dis_hat.len() == self.sigma_len()
-            && st.a_dob.len() == self.dims.dof
-            && st.rfob_sections.len() == self.dims.dof * (self.params.rfob_filter_order - 1)
+    /// `true` if `state` was made by this controller (`n`, `m` are `self.dims`).
+    #[inline(always)]
+    fn state_fits(&self, state: &UmcState<K, I, M>, n: usize, m: usize) -> bool {
+        state.core.layout == self.layout(n, m)
+    }
+
+    /// The state's core and vectors, if `state` was made by this controller (the layout of
+    /// `n` joints and `m` task axes, `self.dims`).
+    #[inline(always)]
+    fn state_parts<'s>(
+        &self,
+        state: &'s mut UmcState<K, I, M>,
+        n: usize,
+        m: usize,
+    ) -> Option<(&'s mut StateCore<K, I, M>, VecsMut<'s>)> {
+        if !self.state_fits(state, n, m) {
+            return None;
+        }
+        let v = StateVecs::split(&mut state.arena[..], self.layout(n, m))?;
+        Some((&mut state.core, v))
     }
 
     /// One control period: reads `input`, advances `state`, writes the torque and the
@@ -563,7 +708,11 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         n: usize,
         m: usize,
     ) -> Result<(), TickError> {
-        if !self.state_fits(state) {
+        // The cold paths (a rejected tick, new filter poles, a numerical fault) take the
+        // whole state and cut it themselves: the view `v` of the hot path is never passed to
+        // a function that is not inlined, so that it stays in registers (offsets from the
+        // arena's base) instead of being written out as ~50 slices every tick.
+        if !self.state_fits(state, n, m) {
             out.torque.fill(0.0);
             return Err(TickError::StateBuffers);
         }
@@ -573,15 +722,21 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 return self.reject(state, input, out, e);
             }
         }
-        let st = &mut *state;
-        let sig = self.sigma_len();
-        st.t_dis_hold[..n].copy_from_slice(&st.t_dis_hat[..n]);
-        st.t_ext_hold[..n].copy_from_slice(&st.t_ext_hat[..n]);
-        copy(&mut st.rfob_sections_hold, &st.rfob_sections);
-        st.sigma_hold[..sig].copy_from_slice(&st.sigma_dis_hat[..sig]);
-        st.torque_hold[..n].copy_from_slice(&st.torque_prev[..n]);
-        st.c_hat_hold[..n].copy_from_slice(&st.c_hat[..n]);
-        match self.tick(state, input, out, n, m) {
+        if state.core.coeff_dt != input.dt {
+            self.update_coefficients(state, input.dt);
+        }
+        let UmcState { core: st, arena } = &mut *state;
+        let Some(mut v) = StateVecs::split(&mut arena[..], self.layout(n, m)) else {
+            out.torque.fill(0.0);
+            return Err(TickError::StateBuffers);
+        };
+        v.t_dis_hold.copy_from_slice(v.t_dis_hat);
+        v.t_ext_hold.copy_from_slice(v.t_ext_hat);
+        copy(v.rfob_sections_hold, v.rfob_sections);
+        v.sigma_hold.copy_from_slice(v.sigma_dis_hat);
+        v.torque_hold.copy_from_slice(v.torque_prev);
+        v.c_hat_hold.copy_from_slice(v.c_hat);
+        match self.tick(st, &mut v, input, out, n, m) {
             Ok(()) => {
                 // `t · 0` is ±0 for a finite `t`, NaN otherwise (`linalg::first_non_finite`).
                 let mut acc = 0.0;
@@ -609,7 +764,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         out: &mut TickOutput,
         e: TickError,
     ) -> Result<(), TickError> {
-        state.synced = false;
+        state.core.synced = false;
         self.safe_torque(state, input.q, input.qd, out);
         Err(e)
     }
@@ -623,41 +778,44 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         input: &TickInput<'_>,
         out: &mut TickOutput,
     ) -> Result<(), TickError> {
+        let Some((st, v)) = self.state_parts(state, self.dims.dof, self.dims.task) else {
+            out.torque.fill(0.0);
+            return Err(TickError::StateBuffers);
+        };
         // Hold the estimates of the last good tick, as after any other fault:
         // the overflow came from this tick's inputs, not from the estimates.
-        let st = &mut *state;
-        st.t_dis_hat.copy_from_slice(&st.t_dis_hold);
-        st.t_ext_hat.copy_from_slice(&st.t_ext_hold);
-        st.rfob_sections.copy_from_slice(&st.rfob_sections_hold);
-        st.sigma_dis_hat.copy_from_slice(&st.sigma_hold);
-        st.torque_prev.copy_from_slice(&st.torque_hold);
-        st.c_hat.copy_from_slice(&st.c_hat_hold);
+        v.t_dis_hat.copy_from_slice(v.t_dis_hold);
+        v.t_ext_hat.copy_from_slice(v.t_ext_hold);
+        v.rfob_sections.copy_from_slice(v.rfob_sections_hold);
+        v.sigma_dis_hat.copy_from_slice(v.sigma_hold);
+        v.torque_prev.copy_from_slice(v.torque_hold);
+        v.c_hat.copy_from_slice(v.c_hat_hold);
         st.synced = false;
-        for i in 0..st.k_hat.len() {
+        for i in 0..v.k_hat.len() {
             let vals = [
-                st.x_int[i],
-                st.x_lp[i],
-                st.f_lp[i],
-                st.fx_avg[i],
-                st.ff_avg[i],
-                st.xx_avg[i],
-                st.k_hat[i],
-                st.xd_lp[i],
-                st.xd_diff[i],
+                v.x_int[i],
+                v.x_lp[i],
+                v.f_lp[i],
+                v.fx_avg[i],
+                v.ff_avg[i],
+                v.xx_avg[i],
+                v.k_hat[i],
+                v.xd_lp[i],
+                v.xd_diff[i],
             ];
-            if !vals.iter().all(|v| v.is_finite()) {
-                for v in [
-                    &mut st.x_int,
-                    &mut st.x_lp,
-                    &mut st.f_lp,
-                    &mut st.fx_avg,
-                    &mut st.ff_avg,
-                    &mut st.xx_avg,
-                    &mut st.k_hat,
-                    &mut st.xd_lp,
-                    &mut st.xd_diff,
+            if !vals.iter().all(|x| x.is_finite()) {
+                for w in [
+                    &mut *v.x_int,
+                    &mut *v.x_lp,
+                    &mut *v.f_lp,
+                    &mut *v.fx_avg,
+                    &mut *v.ff_avg,
+                    &mut *v.xx_avg,
+                    &mut *v.k_hat,
+                    &mut *v.xd_lp,
+                    &mut *v.xd_diff,
                 ] {
-                    v[i] = 0.0;
+                    w[i] = 0.0;
                 }
             }
         }
@@ -838,29 +996,28 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         if out.torque.len() != n {
             return;
         }
-        if !self.state_fits(state) {
+        let Some((st, v)) = self.state_parts(state, n, self.dims.task) else {
             out.torque.fill(0.0);
             return;
-        }
-        let st = state;
+        };
         st.synced = false;
-        st.tmp_n2.fill(0.0);
+        v.tmp_n2.fill(0.0);
         let q_ok = q.len() == n && q.iter().all(|x| x.is_finite());
         let modelled = q_ok
             && self
                 .model
-                .model_torque(&mut st.model_scratch, q, &st.tmp_n2, &mut st.model_buf);
+                .model_torque(&mut st.model_scratch, q, v.tmp_n2, v.model_buf);
         let a_n = st.inertia.matrix();
         for i in 0..n {
             let mut t = 0.0;
             for j in 0..n {
-                let v = qd.get(j).copied().filter(|v| v.is_finite()).unwrap_or(0.0);
-                t -= a_n[(i, j)] * self.params.safe_damping * v;
+                let qd_j = qd.get(j).copied().filter(|x| x.is_finite()).unwrap_or(0.0);
+                t -= a_n[(i, j)] * self.params.safe_damping * qd_j;
             }
             let hold = if modelled {
-                st.model_buf[i]
+                v.model_buf[i]
             } else {
-                st.t_dis_hat[i]
+                v.t_dis_hat[i]
             };
             if hold.is_finite() {
                 t += hold;
@@ -869,25 +1026,28 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             let (lo, hi) = stages::torque_bounds(
                 self.params.torque_limit[i],
                 self.params.torque_rate_limit[i],
-                st.torque_prev[i],
+                v.torque_prev[i],
                 self.params.dt,
             );
             out.torque[i] = t.clamp(lo, hi);
-            st.torque_prev[i] = out.torque[i];
+            v.torque_prev[i] = out.torque[i];
         }
     }
 
     /// The filter poles for the period `dt` (recomputed only when it changes).
     #[cold]
     #[inline(never)]
-    fn update_coefficients(&self, st: &mut UmcState<K, I, M>, dt: f64) {
+    fn update_coefficients(&self, state: &mut UmcState<K, I, M>, dt: f64) {
+        let Some((st, v)) = self.state_parts(state, self.dims.dof, self.dims.task) else {
+            return;
+        };
         st.coeff_dt = dt;
         let p = &self.params;
         let pole = |g: f64| match p.discretization {
             Discretization::Exact => libm::exp(-g * dt),
             Discretization::ForwardEuler => 1.0 - g * dt,
         };
-        for (a, &g) in st.a_dob.iter_mut().zip(&p.dob_bandwidth) {
+        for (a, &g) in v.a_dob.iter_mut().zip(&p.dob_bandwidth) {
             *a = pole(g);
         }
         if let ForceSource::ReactionObserver { bandwidth } = p.force_source {
@@ -899,15 +1059,15 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         }
         let lit = p.task_alpha == TaskAlpha::PaperLiteral;
         let alpha_sat_lit = literal_alpha_sat(p);
-        for i in 0..st.a_sigma_free.len() {
+        for i in 0..v.a_sigma_free.len() {
             let g = p.sigma_bandwidth[i];
             let alpha_sat = if lit {
                 alpha_sat_lit
             } else {
                 p.rho[i] * p.d_en[i]
             };
-            st.a_sigma_free[i] = pole(g);
-            st.a_sigma_sat[i] = pole(g * alpha_sat);
+            v.a_sigma_free[i] = pole(g);
+            v.a_sigma_sat[i] = pole(g * alpha_sat);
         }
     }
 
@@ -917,7 +1077,8 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
     #[inline(always)]
     fn tick(
         &self,
-        st: &mut UmcState<K, I, M>,
+        st: &mut StateCore<K, I, M>,
+        v: &mut VecsMut<'_>,
         input: &TickInput<'_>,
         out: &mut TickOutput,
         n: usize,
@@ -925,9 +1086,6 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
     ) -> Result<(), TickError> {
         let p = &self.params;
         let dt = input.dt;
-        if st.coeff_dt != dt {
-            self.update_coefficients(st, dt);
-        }
         let lambda2 = p.singularity_damping * p.singularity_damping;
         let (q, qd) = (&input.q[..n], &input.qd[..n]);
 
@@ -961,29 +1119,28 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         // Advance the observers only over a period measured between two good ticks.
         let advance = st.initialized && st.synced;
         if !st.initialized {
-            self.start(st, input, out);
+            self.start(st, v, input, out);
         }
         if advance {
             // DOB (3) and the reaction force observer, on the acceleration measured over the
             // last period and the torque that produced it.
-            stages::measured_acceleration(qd, &st.qd_prev[..n], dt, &mut st.qdd_meas[..n]);
-            st.inertia
-                .mul_sized(&st.qdd_meas[..n], &mut st.tmp_n[..n], n);
+            stages::measured_acceleration(qd, &v.qd_prev[..n], dt, &mut v.qdd_meas[..n]);
+            st.inertia.mul_sized(&v.qdd_meas[..n], &mut v.tmp_n[..n], n);
             let velocity_pole = match p.velocity_source {
                 VelocitySource::Exact => None,
                 VelocitySource::FilteredDifference { .. } => Some(st.a_vel),
             };
             stages::torque_reference(
                 velocity_pole,
-                &st.torque_prev[..n],
-                &st.torque_prev2[..n],
-                &mut st.torque_ref[..n],
+                &v.torque_prev[..n],
+                &v.torque_prev2[..n],
+                &mut v.torque_ref[..n],
             );
             stages::dob(
-                &st.a_dob[..n],
-                &st.torque_ref[..n],
-                &st.tmp_n[..n],
-                &mut st.t_dis_hat[..n],
+                &v.a_dob[..n],
+                &v.torque_ref[..n],
+                &v.tmp_n[..n],
+                &mut v.t_dis_hat[..n],
             );
             if let ForceSource::ReactionObserver { .. } = p.force_source {
                 let model = st.has_model
@@ -991,61 +1148,61 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                         &mut st.model_scratch,
                         input.q,
                         input.qd,
-                        &mut st.model_buf,
+                        v.model_buf,
                     );
                 // The RFOB removes the fraction β of A_n q̈ (UmcParams::rfob_inertia_fraction).
                 let beta = p.rfob_inertia_fraction;
                 if p.rfob_exogenous_acceleration && p.task_alpha == TaskAlpha::Consistent {
                     // (1 − β) Jᵀ Λ ẍ^ff with last tick's factor of M = J A_n⁻¹ Jᵀ + λ²I.
                     for i in 0..m {
-                        st.tmp_m[i] = if st.mode_prev[i].is_force() {
+                        v.tmp_m[i] = if st.mode_prev[i].is_force() {
                             0.0
                         } else {
                             input.xdd_ref[i]
                         };
                     }
-                    stages::solve_task(&st.mm, &mut st.tmp_m);
-                    stages::transpose_map(&st.jac, &st.tmp_m, &mut st.tmp_n2);
+                    stages::solve_task(&st.mm, v.tmp_m);
+                    stages::transpose_map(&st.jac, v.tmp_m, v.tmp_n2);
                     // What the limits took away, filtered like T_ref.
                     stages::torque_reference(
                         velocity_pole,
-                        &st.torque_cmd_prev,
-                        &st.torque_cmd_prev2,
-                        &mut st.torque_cmd_ref,
+                        v.torque_cmd_prev,
+                        v.torque_cmd_prev2,
+                        v.torque_cmd_ref,
                     );
-                    for i in 0..st.tmp_n2.len() {
-                        let limited = st.torque_ref[i] - st.torque_cmd_ref[i];
-                        st.tmp_n2[i] = beta * st.tmp_n[i] + (1.0 - beta) * (st.tmp_n2[i] + limited);
+                    for i in 0..v.tmp_n2.len() {
+                        let limited = v.torque_ref[i] - v.torque_cmd_ref[i];
+                        v.tmp_n2[i] = beta * v.tmp_n[i] + (1.0 - beta) * (v.tmp_n2[i] + limited);
                     }
                 } else {
-                    for i in 0..st.tmp_n2.len() {
-                        st.tmp_n2[i] = beta * st.tmp_n[i];
+                    for i in 0..v.tmp_n2.len() {
+                        v.tmp_n2[i] = beta * v.tmp_n[i];
                     }
                 }
-                if st.rfob_sections.is_empty() {
+                if v.rfob_sections.is_empty() {
                     stages::reaction_observer(
                         st.a_rfob,
-                        &st.torque_ref,
-                        &st.tmp_n2,
-                        model.then_some(&st.model_buf[..]),
-                        &mut st.t_ext_hat,
+                        v.torque_ref,
+                        v.tmp_n2,
+                        model.then_some(&v.model_buf[..]),
+                        v.t_ext_hat,
                     );
                 } else {
                     stages::reaction_observer_cascade(
                         st.a_rfob,
-                        &st.torque_ref,
-                        &st.tmp_n2,
-                        model.then_some(&st.model_buf[..]),
-                        &mut st.rfob_sections,
-                        &mut st.t_ext_hat,
+                        v.torque_ref,
+                        v.tmp_n2,
+                        model.then_some(&v.model_buf[..]),
+                        v.rfob_sections,
+                        v.t_ext_hat,
                     );
                 }
             }
         } else {
             // (Re)start the filtered torque from the torque held so far.
-            st.torque_ref[..n].copy_from_slice(&st.torque_prev[..n]);
-            st.torque_cmd_ref.copy_from_slice(&st.torque_prev);
-            st.torque_cmd_prev.copy_from_slice(&st.torque_prev);
+            v.torque_ref[..n].copy_from_slice(&v.torque_prev[..n]);
+            v.torque_cmd_ref.copy_from_slice(v.torque_prev);
+            v.torque_cmd_prev.copy_from_slice(v.torque_prev);
         }
 
         // Contact force in task space: measured, or F̂ = (J Jᵀ + λ²I)⁻¹ J T̂_e, with T̂_e
@@ -1053,10 +1210,10 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         match input.force {
             Some(f) => out.force[..m].copy_from_slice(&f[..m]),
             None => {
-                self.rfob_friction(st, input, &out.force, advance, dt);
+                self.rfob_friction(st, v, input, &out.force, advance, dt);
                 stages::task_force_sized(
                     st.jac.as_slice(),
-                    &st.t_ext_corr[..n],
+                    &v.t_ext_corr[..n],
                     lambda2,
                     st.jj.as_mut_slice(),
                     &mut out.force[..m],
@@ -1073,13 +1230,13 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             input.xd_ref,
             input.f_pos,
             input.f_neg,
-            &st.offset,
-            &st.delta_dot,
+            v.offset,
+            v.delta_dot,
             out,
             m,
         );
         if p.stiffness.enabled && p.task_alpha == TaskAlpha::Consistent {
-            self.stiffness_schedule(st, input, advance, dt, out);
+            self.stiffness_schedule(st, v, input, advance, dt, out);
         }
         // stages::transpose_map
         mat_tr_vec_impl(
@@ -1092,9 +1249,9 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
 
         // σ-observer (21) and law (22), then the joint acceleration q̈_des.
         match p.task_alpha {
-            TaskAlpha::PaperLiteral => self.sigma_per_joint(st, advance, dt, out)?,
+            TaskAlpha::PaperLiteral => self.sigma_per_joint(st, v, advance, dt, out)?,
             TaskAlpha::Consistent => {
-                self.sigma_per_task_axis(st, input, advance, dt, out, m);
+                self.sigma_per_task_axis(v, input, advance, dt, out, m);
                 // q̈_des = J# ẍ_des + N q̈_0, J# = A⁻¹Jᵀ(J A⁻¹ Jᵀ + λ²I)⁻¹.
                 stages::consistent_inverse_factored_sized(
                     st.jac.as_slice(),
@@ -1108,11 +1265,11 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 .map_err(TickError::Kinematics)?;
                 let posture = if n > m {
                     let ns = &p.null_space;
-                    let posture = &st.posture[..n];
-                    for (((t, x), p0), v) in st.tmp_n[..n].iter_mut().zip(q).zip(posture).zip(qd) {
-                        *t = -ns.stiffness * (x - p0) - ns.damping * v;
+                    let posture = &v.posture[..n];
+                    for (((t, x), p0), w) in v.tmp_n[..n].iter_mut().zip(q).zip(posture).zip(qd) {
+                        *t = -ns.stiffness * (x - p0) - ns.damping * w;
                     }
-                    Some(&st.tmp_n[..n])
+                    Some(&v.tmp_n[..n])
                 } else {
                     None
                 };
@@ -1123,8 +1280,8 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                     st.mm.as_slice(),
                     &out.xdd_des[..m],
                     posture,
-                    &mut st.tmp_m[..m],
-                    &mut st.tmp_n2[..n],
+                    &mut v.tmp_m[..m],
+                    &mut v.tmp_n2[..n],
                     &mut out.qdd_des[..n],
                     m,
                     n,
@@ -1136,54 +1293,63 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         out.torque_saturated = stages::input_force_sized(
             &st.inertia,
             &out.qdd_des[..n],
-            &st.t_dis_hat[..n],
+            &v.t_dis_hat[..n],
             &p.torque_limit[..n],
             &p.torque_rate_limit[..n],
-            &st.torque_prev[..n],
+            &v.torque_prev[..n],
             dt,
             &mut out.torque[..n],
             n,
         );
 
-        self.remember(st, input, out, n, m);
+        self.remember(st, v, input, out, n, m);
         Ok(())
     }
 
     /// First tick (and after a reset): seed the DOB from the model, take the posture, start
     /// the soft start from the current error.
-    fn start(&self, st: &mut UmcState<K, I, M>, input: &TickInput<'_>, out: &TickOutput) {
+    #[inline(always)]
+    fn start(
+        &self,
+        st: &mut StateCore<K, I, M>,
+        v: &mut VecsMut<'_>,
+        input: &TickInput<'_>,
+        out: &TickOutput,
+    ) {
         let p = &self.params;
         st.has_model =
             self.model
-                .model_torque(&mut st.model_scratch, input.q, input.qd, &mut st.model_buf);
+                .model_torque(&mut st.model_scratch, input.q, input.qd, v.model_buf);
         if st.has_model {
-            st.t_dis_hat.copy_from_slice(&st.model_buf);
+            v.t_dis_hat.copy_from_slice(v.model_buf);
         }
         if p.null_space.posture.is_none() {
-            st.posture.copy_from_slice(input.q);
+            v.posture.copy_from_slice(input.q);
         }
-        st.q_last.copy_from_slice(input.q);
+        v.q_last.copy_from_slice(input.q);
         for i in 0..self.dims.task {
-            st.x_int[i] = 0.0;
-            st.x_lp[i] = 0.0;
-            st.f_lp[i] = 0.0;
-            st.xd_lp[i] = out.xd[i];
-            st.xd_diff[i] = out.xd[i];
-            st.offset[i] = if p.soft_start_speed[i].is_finite() {
+            v.x_int[i] = 0.0;
+            v.x_lp[i] = 0.0;
+            v.f_lp[i] = 0.0;
+            v.xd_lp[i] = out.xd[i];
+            v.xd_diff[i] = out.xd[i];
+            v.offset[i] = if p.soft_start_speed[i].is_finite() {
                 out.e[i]
             } else {
                 0.0
             };
-            st.delta_dot[i] = 0.0;
+            v.delta_dot[i] = 0.0;
         }
     }
 
     /// The RFOB's friction correction ([`crate::FrictionAdaptation`]): writes
-    /// `st.t_ext_corr` = `T̂_e − ĉ φ(q̇)` and, in free motion held for `hold`, adapts `ĉ` by
+    /// `t_ext_corr` = `T̂_e − ĉ φ(q̇)` and, in free motion held for `hold`, adapts `ĉ` by
     /// least mean squares on the corrected estimate (which is the model error there).
+    #[inline(always)]
     fn rfob_friction(
         &self,
-        st: &mut UmcState<K, I, M>,
+        st: &mut StateCore<K, I, M>,
+        v: &mut VecsMut<'_>,
         input: &TickInput<'_>,
         force_prev: &[f64],
         advance: bool,
@@ -1191,7 +1357,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
     ) {
         let fa = &self.params.rfob_friction;
         if !fa.enabled {
-            copy(&mut st.t_ext_corr, &st.t_ext_hat);
+            copy(v.t_ext_corr, v.t_ext_hat);
             return;
         }
         // Free motion: every axis in position mode for `hold`, and last tick's estimate below
@@ -1205,12 +1371,12 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         let qd = input.qd;
         for i in 0..self.dims.dof {
             let phi = libm::tanh(qd[i] / fa.smoothing);
-            let r = st.t_ext_hat[i] - st.c_hat[i] * phi;
-            st.t_ext_corr[i] = r;
+            let r = v.t_ext_hat[i] - v.c_hat[i] * phi;
+            v.t_ext_corr[i] = r;
             // Only where |q̇| ≥ 3ε, φ = ±1: near zero speed φ follows the velocity noise, which
             // the residual also contains (through A_n q̈ = A_n Δq̇/Δt), and the product biases ĉ.
             if adapt && libm::fabs(qd[i]) >= 3.0 * fa.smoothing {
-                st.c_hat[i] += fa.rate * dt * r * phi;
+                v.c_hat[i] += fa.rate * dt * r * phi;
             }
         }
     }
@@ -1219,9 +1385,11 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
     /// high-passed position and force while an axis presses, then on a force-mode axis with
     /// `K̂_e > K_en` the loop gain `α K̂_e / K_en` and the virtual damping
     /// `D_v = D_en (K̂_e / K_en − 1)` on the high-passed velocity in σ.
+    #[inline(always)]
     fn stiffness_schedule(
         &self,
-        st: &mut UmcState<K, I, M>,
+        st: &mut StateCore<K, I, M>,
+        v: &mut VecsMut<'_>,
         input: &TickInput<'_>,
         advance: bool,
         dt: f64,
@@ -1239,62 +1407,64 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         for i in 0..self.dims.task {
             let xd_d = match sp.damping_velocity_bandwidth {
                 Some(_) if advance => {
-                    let mut v = 0.0;
+                    let mut dx = 0.0;
                     for j in 0..self.dims.dof {
-                        v += st.jac[(i, j)] * (input.q[j] - st.q_last[j]);
+                        dx += st.jac[(i, j)] * (input.q[j] - v.q_last[j]);
                     }
-                    av * st.xd_diff[i] + (1.0 - av) * v / dt
+                    av * v.xd_diff[i] + (1.0 - av) * dx / dt
                 }
                 _ => out.xd[i],
             };
-            st.xd_diff[i] = xd_d;
+            v.xd_diff[i] = xd_d;
             let k_en = sp.nominal[i];
-            if st.k_hat[i] < k_en {
-                st.k_hat[i] = k_en;
+            if v.k_hat[i] < k_en {
+                v.k_hat[i] = k_en;
             }
             // The position along the axis as the integral of ẋ (only its changes matter;
             // this works in any task tangent space).
-            st.x_int[i] += out.xd[i] * dt;
-            let xt = st.x_int[i] - st.x_lp[i];
-            let ft = out.force[i] - st.f_lp[i];
-            st.x_lp[i] = ae * st.x_lp[i] + (1.0 - ae) * st.x_int[i];
-            st.f_lp[i] = ae * st.f_lp[i] + (1.0 - ae) * out.force[i];
+            v.x_int[i] += out.xd[i] * dt;
+            let xt = v.x_int[i] - v.x_lp[i];
+            let ft = out.force[i] - v.f_lp[i];
+            v.x_lp[i] = ae * v.x_lp[i] + (1.0 - ae) * v.x_int[i];
+            v.f_lp[i] = ae * v.f_lp[i] + (1.0 - ae) * out.force[i];
             let pressing = match out.mode[i] {
                 AxisMode::ForcePositive => out.force[i] > 0.25 * input.f_pos[i],
                 AxisMode::ForceNegative => out.force[i] < 0.25 * input.f_neg[i],
                 AxisMode::Position => false,
             };
             if advance && pressing {
-                st.fx_avg[i] = ae * st.fx_avg[i] + (1.0 - ae) * ft * xt;
-                st.ff_avg[i] = ae * st.ff_avg[i] + (1.0 - ae) * ft * ft;
-                st.xx_avg[i] = ae * st.xx_avg[i] + (1.0 - ae) * xt * xt;
-                if st.xx_avg[i] > STIFFNESS_MIN_EXCITATION {
-                    st.k_hat[i] =
-                        stiffness_estimate(sp, k_en, st.fx_avg[i], st.xx_avg[i], st.ff_avg[i]);
+                v.fx_avg[i] = ae * v.fx_avg[i] + (1.0 - ae) * ft * xt;
+                v.ff_avg[i] = ae * v.ff_avg[i] + (1.0 - ae) * ft * ft;
+                v.xx_avg[i] = ae * v.xx_avg[i] + (1.0 - ae) * xt * xt;
+                if v.xx_avg[i] > STIFFNESS_MIN_EXCITATION {
+                    v.k_hat[i] =
+                        stiffness_estimate(sp, k_en, v.fx_avg[i], v.xx_avg[i], v.ff_avg[i]);
                 }
             } else if advance && out.mode[i].is_force() && sp.release_bandwidth > 0.0 {
                 // Contact lost in force mode: back towards K_en.
                 let ar = libm::exp(-sp.release_bandwidth * dt);
-                st.k_hat[i] = k_en + ar * (st.k_hat[i] - k_en);
+                v.k_hat[i] = k_en + ar * (v.k_hat[i] - k_en);
             }
-            let hp = xd_d - st.xd_lp[i];
-            st.xd_lp[i] = ah * st.xd_lp[i] + (1.0 - ah) * xd_d;
-            let inv_f = st.k_hat[i] / k_en;
+            let hp = xd_d - v.xd_lp[i];
+            v.xd_lp[i] = ah * v.xd_lp[i] + (1.0 - ah) * xd_d;
+            let inv_f = v.k_hat[i] / k_en;
             if out.mode[i].is_force() && inv_f > 1.0 {
                 out.alpha[i] *= inv_f;
                 out.sigma_x[i] += p.rho[i] * p.d_en[i] * sp.damping_scale * (inv_f - 1.0) * hp;
             }
         }
-        st.q_last.copy_from_slice(input.q);
+        v.q_last.copy_from_slice(input.q);
     }
 
     /// [`TaskAlpha::PaperLiteral`]: (21)-(22) on σ^q per joint, with the configuration-space
     /// loop gain α^q = Jᵀ diag(α^x) J (the loop gain from q̈ to σ̇^q = Jᵀσ̇^x; with α^q = ᾱ I
     /// the σ-observer absorbs a gain error of 1/λ(JᵀJ) ≈ 45 on the pantograph and the loop
     /// diverged in contact, docs/simulation.md, "The paper's algorithm").
+    #[inline(always)]
     fn sigma_per_joint(
         &self,
-        st: &mut UmcState<K, I, M>,
+        st: &mut StateCore<K, I, M>,
+        v: &mut VecsMut<'_>,
         advance: bool,
         dt: f64,
         out: &mut TickOutput,
@@ -1303,7 +1473,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         let (n, m) = (self.dims.dof, self.dims.task);
         let any_sat = out.mode.iter().any(|m| m.is_force());
         let alpha = if any_sat { literal_alpha_sat(p) } else { 1.0 };
-        st.alpha_sigma.fill(alpha);
+        v.alpha_sigma.fill(alpha);
         let lambda2 = p.singularity_damping * p.singularity_damping;
         for r in 0..n {
             for c in 0..n {
@@ -1320,25 +1490,25 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             ));
         }
         for i in 0..n {
-            st.tmp_n[i] = (out.sigma_q[i] - st.sigma_prev[i]) / dt;
-            st.tmp_n2[i] = stages::psi(p.law, p.k[i], out.sigma_q[i]);
+            v.tmp_n[i] = (out.sigma_q[i] - v.sigma_prev[i]) / dt;
+            v.tmp_n2[i] = stages::psi(p.law, p.k[i], out.sigma_q[i]);
         }
-        cholesky_solve_in_place(&st.alpha_q, &mut st.tmp_n);
-        cholesky_solve_in_place(&st.alpha_q, &mut st.tmp_n2);
+        cholesky_solve_in_place(&st.alpha_q, v.tmp_n);
+        cholesky_solve_in_place(&st.alpha_q, v.tmp_n2);
         for i in 0..n {
             if advance {
                 let a = if any_sat {
-                    st.a_sigma_sat[i]
+                    v.a_sigma_sat[i]
                 } else {
-                    st.a_sigma_free[i]
+                    v.a_sigma_free[i]
                 };
-                let d = st.u_prev[i] - st.tmp_n[i];
-                st.sigma_dis_hat[i] = a * st.sigma_dis_hat[i] + (1.0 - a) * d;
+                let d = v.u_prev[i] - v.tmp_n[i];
+                v.sigma_dis_hat[i] = a * v.sigma_dis_hat[i] + (1.0 - a) * d;
             }
             // (22): q̈_des = σ̂_dis − (α^q)⁻¹ Ψ(σ^q), K per joint.
-            out.qdd_des[i] = st.sigma_dis_hat[i] - st.tmp_n2[i];
+            out.qdd_des[i] = v.sigma_dis_hat[i] - v.tmp_n2[i];
         }
-        st.sigma_prev.copy_from_slice(&out.sigma_q);
+        v.sigma_prev.copy_from_slice(&out.sigma_q);
         out.xdd_des.fill(0.0);
         out.speed_limited = false;
         Ok(())
@@ -1349,7 +1519,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
     #[inline(always)]
     fn sigma_per_task_axis(
         &self,
-        st: &mut UmcState<K, I, M>,
+        v: &mut VecsMut<'_>,
         input: &TickInput<'_>,
         advance: bool,
         dt: f64,
@@ -1364,23 +1534,23 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             &out.xd[..m],
             &input.xd_ref[..m],
             &input.xdd_ref[..m],
-            &st.delta_dot[..m],
-            &mut st.known[..m],
+            &v.delta_dot[..m],
+            &mut v.known[..m],
         );
-        let (free, sat) = (&st.a_sigma_free[..m], &st.a_sigma_sat[..m]);
-        for (((a, md), f), s) in st.a_sigma[..m].iter_mut().zip(mode).zip(free).zip(sat) {
+        let (free, sat) = (&v.a_sigma_free[..m], &v.a_sigma_sat[..m]);
+        for (((a, md), f), s) in v.a_sigma[..m].iter_mut().zip(mode).zip(free).zip(sat) {
             *a = if md.is_force() { *s } else { *f };
         }
         if advance {
             stages::sigma_observer(
-                &st.a_sigma[..m],
+                &v.a_sigma[..m],
                 &out.alpha[..m],
-                &st.u_prev[..m],
-                Some(&st.known_prev[..m]),
+                &v.u_prev[..m],
+                Some(&v.known_prev[..m]),
                 &out.sigma_x[..m],
-                &st.sigma_prev[..m],
+                &v.sigma_prev[..m],
                 dt,
-                &mut st.sigma_dis_hat[..m],
+                &mut v.sigma_dis_hat[..m],
             );
         }
         stages::control_law(
@@ -1388,8 +1558,8 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             &p.k[..m],
             &out.sigma_x[..m],
             &out.alpha[..m],
-            Some(&st.known[..m]),
-            &st.sigma_dis_hat[..m],
+            Some(&v.known[..m]),
+            &v.sigma_dis_hat[..m],
             &mut out.xdd_des[..m],
         );
         out.speed_limited = stages::saturated_speed_limit(
@@ -1399,8 +1569,8 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             &out.xd[..m],
             &mut out.xdd_des[..m],
         );
-        st.known_prev[..m].copy_from_slice(&st.known[..m]);
-        st.sigma_prev[..m].copy_from_slice(&out.sigma_x[..m]);
+        v.known_prev[..m].copy_from_slice(&v.known[..m]);
+        v.sigma_prev[..m].copy_from_slice(&out.sigma_x[..m]);
     }
 
     /// End of a good tick: the acceleration the σ-observer is fed next tick (anti-windup: the
@@ -1409,7 +1579,8 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
     #[inline(always)]
     fn remember(
         &self,
-        st: &mut UmcState<K, I, M>,
+        st: &mut StateCore<K, I, M>,
+        v: &mut VecsMut<'_>,
         input: &TickInput<'_>,
         out: &mut TickOutput,
         n: usize,
@@ -1418,9 +1589,9 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         let p = &self.params;
         let lit = p.task_alpha == TaskAlpha::PaperLiteral;
         let applied = p.anti_windup.observe_applied_acceleration && out.torque_saturated;
-        let tmp = &mut st.tmp_n[..n];
+        let tmp = &mut v.tmp_n[..n];
         if applied {
-            for ((t, u), d) in tmp.iter_mut().zip(&out.torque[..n]).zip(&st.t_dis_hat[..n]) {
+            for ((t, u), d) in tmp.iter_mut().zip(&out.torque[..n]).zip(&v.t_dis_hat[..n]) {
                 *t = u - d;
             }
             st.inertia.solve_sized(tmp, n);
@@ -1428,11 +1599,11 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             tmp.copy_from_slice(&out.qdd_des[..n]);
         }
         if lit {
-            st.u_prev[..n].copy_from_slice(tmp);
+            v.u_prev[..n].copy_from_slice(tmp);
         } else if applied {
-            mat_vec_impl(st.jac.as_slice(), m, n, tmp, &mut st.u_prev[..m]);
+            mat_vec_impl(st.jac.as_slice(), m, n, tmp, &mut v.u_prev[..m]);
         } else {
-            st.u_prev[..m].copy_from_slice(&out.xdd_des[..m]);
+            v.u_prev[..m].copy_from_slice(&out.xdd_des[..m]);
         }
 
         if p.rfob_exogenous_acceleration
@@ -1441,22 +1612,22 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             // This tick's modes, read by the exogenous term next tick (only there).
             st.mode_prev.copy_from_slice(&out.mode);
             // The unlimited command T^cmd = A_n q̈_des + T̂_dis of this tick.
-            copy(&mut st.torque_cmd_prev2, &st.torque_cmd_prev);
-            st.inertia.mul(&out.qdd_des, &mut st.torque_cmd_prev);
+            copy(v.torque_cmd_prev2, v.torque_cmd_prev);
+            st.inertia.mul(&out.qdd_des, v.torque_cmd_prev);
             for i in 0..n {
-                st.torque_cmd_prev[i] += st.t_dis_hat[i];
+                v.torque_cmd_prev[i] += v.t_dis_hat[i];
             }
         }
-        st.torque_prev2[..n].copy_from_slice(&st.torque_prev[..n]);
-        st.torque_prev[..n].copy_from_slice(&out.torque[..n]);
-        st.qd_prev[..n].copy_from_slice(&input.qd[..n]);
+        v.torque_prev2[..n].copy_from_slice(&v.torque_prev[..n]);
+        v.torque_prev[..n].copy_from_slice(&out.torque[..n]);
+        v.qd_prev[..n].copy_from_slice(&input.qd[..n]);
         // Soft start: δ̈ = −2ωδ̇ − ω²δ, |δ̇| ≤ v (semi-implicit Euler; ωΔt < 1 is validated).
         let w = p.soft_start_bandwidth;
         let dt = input.dt;
         let speed = &p.soft_start_speed[..m];
-        for ((offset, delta_dot), &v) in st.offset[..m]
+        for ((offset, delta_dot), &v) in v.offset[..m]
             .iter_mut()
-            .zip(&mut st.delta_dot[..m])
+            .zip(&mut v.delta_dot[..m])
             .zip(speed)
         {
             if *offset == 0.0 && *delta_dot == 0.0 {
@@ -1475,14 +1646,14 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             st.snap_time += dt;
             if st.snap_time >= p.rfob_friction.hold {
                 st.snap_time = 0.0;
-                st.c_snap_prev.copy_from_slice(&st.c_snap);
-                st.c_snap.copy_from_slice(&st.c_hat);
+                v.c_snap_prev.copy_from_slice(v.c_snap);
+                v.c_snap.copy_from_slice(v.c_hat);
             }
         } else {
             if st.free_time > 0.0 {
                 // Free motion just ended: forget what the last `hold`…2 `hold` taught.
-                st.c_hat.copy_from_slice(&st.c_snap_prev);
-                st.c_snap.copy_from_slice(&st.c_snap_prev);
+                v.c_hat.copy_from_slice(v.c_snap_prev);
+                v.c_snap.copy_from_slice(v.c_snap_prev);
             }
             st.free_time = 0.0;
             st.snap_time = 0.0;
@@ -1490,8 +1661,8 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         st.initialized = true;
         st.synced = true;
         let sig = if lit { n } else { m };
-        out.t_dis_hat[..n].copy_from_slice(&st.t_dis_hat[..n]);
-        out.sigma_dis_hat[..sig].copy_from_slice(&st.sigma_dis_hat[..sig]);
+        out.t_dis_hat[..n].copy_from_slice(&v.t_dis_hat[..n]);
+        out.sigma_dis_hat[..sig].copy_from_slice(&v.sigma_dis_hat[..sig]);
     }
 }
 
