@@ -111,6 +111,42 @@ pub struct TickOutput {
     pub speed_limited: bool,
 }
 
+/// The buffers of a [`TickOutput`] cut to the controller's lengths (`n`, `m`, `coords`, the
+/// σ length) once per tick by [`Umc::accept`], after which every slice has the literal length
+/// of the size-specialised tick and its uses need no bounds check. Only in inlined code (a
+/// view passed by reference to a function that is not inlined is written out to the stack).
+pub(crate) struct OutView<'a> {
+    pub(crate) torque: &'a mut [f64],
+    pub(crate) x: &'a mut [f64],
+    pub(crate) e: &'a mut [f64],
+    pub(crate) xd: &'a mut [f64],
+    pub(crate) s: &'a mut [f64],
+    pub(crate) eta: &'a mut [f64],
+    pub(crate) sigma_x: &'a mut [f64],
+    pub(crate) sigma_q: &'a mut [f64],
+    pub(crate) alpha: &'a mut [f64],
+    pub(crate) mode: &'a mut [AxisMode],
+    pub(crate) force: &'a mut [f64],
+    pub(crate) t_dis_hat: &'a mut [f64],
+    pub(crate) sigma_dis_hat: &'a mut [f64],
+    pub(crate) xdd_des: &'a mut [f64],
+    pub(crate) qdd_des: &'a mut [f64],
+    pub(crate) torque_saturated: &'a mut bool,
+    pub(crate) speed_limited: &'a mut bool,
+}
+
+/// `v` if it has exactly `len` entries (then a literal for the code it dominates).
+#[inline(always)]
+fn exact<T>(v: &mut [T], len: usize) -> Option<&mut [T]> {
+    if v.len() == len { Some(v) } else { None }
+}
+
+/// [`exact`] for a shared slice.
+#[inline(always)]
+fn exact_ref<T>(v: &[T], len: usize) -> Option<&[T]> {
+    if v.len() == len { Some(v) } else { None }
+}
+
 /// The universal motion controller: the model half.
 ///
 /// Generic over the robot's [`Kinematics`] `K`, its [`NominalInertia`] `I`, and an optional
@@ -685,20 +721,21 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         input: &TickInput<'_>,
         out: &mut TickOutput,
     ) -> Result<(), TickError> {
-        // The tick compiled for the (task, joint) shapes of the shipped robots (those of
-        // `linalg`'s fixed sizes), so that every loop has a literal length; any other shape
+        // The tick compiled for the (task, joint, coordinate) shapes of the shipped robots
+        // (those of `linalg`'s fixed sizes), so that every loop has a literal length; any other shape
         // runs the same body with the sizes as variables. Bitwise the same operations.
-        match (self.dims.task, self.dims.dof) {
-            (2, 2) => self.step_sized(state, input, out, 2, 2),
-            (3, 6) => self.step_sized(state, input, out, 6, 3),
-            (3, 7) => self.step_sized(state, input, out, 7, 3),
-            (6, 6) => self.step_sized(state, input, out, 6, 6),
-            (6, 7) => self.step_sized(state, input, out, 7, 6),
-            (m, n) => self.step_sized(state, input, out, n, m),
+        match (self.dims.task, self.dims.dof, self.dims.coords) {
+            (2, 2, 2) => self.step_sized(state, input, out, 2, 2, 2),
+            (3, 6, 3) => self.step_sized(state, input, out, 6, 3, 3),
+            (3, 7, 3) => self.step_sized(state, input, out, 7, 3, 3),
+            (6, 6, 7) => self.step_sized(state, input, out, 6, 6, 7),
+            (6, 7, 7) => self.step_sized(state, input, out, 7, 6, 7),
+            (m, n, coords) => self.step_sized(state, input, out, n, m, coords),
         }
     }
 
-    /// [`step`](Umc::step) for `n` joints and `m` task axis (`self.dims`).
+    /// [`step`](Umc::step) for `n` joints, `m` task axes and `coords` task coordinates
+    /// (`self.dims`).
     #[inline(always)]
     fn step_sized(
         &self,
@@ -707,27 +744,31 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         out: &mut TickOutput,
         n: usize,
         m: usize,
+        coords: usize,
     ) -> Result<(), TickError> {
         // The cold paths (a rejected tick, new filter poles, a numerical fault) take the
-        // whole state and cut it themselves: the view `v` of the hot path is never passed to
-        // a function that is not inlined, so that it stays in registers (offsets from the
-        // arena's base) instead of being written out as ~50 slices every tick.
+        // whole state and cut it themselves: the views `v`, `inp` and `o` of the hot path are
+        // never passed to a function that is not inlined, so that they stay in registers
+        // (offsets from the arena's base) instead of being written out as ~50 slices every
+        // tick.
         if !self.state_fits(state, n, m) {
             out.torque.fill(0.0);
             return Err(TickError::StateBuffers);
         }
-        if !self.input_ok(input, out, n, m) {
-            // `input_ok` is `check(..).is_ok()`; `check` names the first fault.
-            if let Err(e) = self.check(input, out) {
-                return self.reject(state, input, out, e);
-            }
-        }
-        if state.core.coeff_dt != input.dt {
-            self.update_coefficients(state, input.dt);
+        let Some((inp, mut o)) = self.accept(input, out, n, m, coords) else {
+            // `accept` is `check(..).is_ok()`; `check` names the first fault.
+            let e = self
+                .check(input, out)
+                .err()
+                .unwrap_or(TickError::OutputBuffers);
+            return self.reject(state, input, out, e);
+        };
+        if state.core.coeff_dt != inp.dt {
+            self.update_coefficients(state, inp.dt);
         }
         let UmcState { core: st, arena } = &mut *state;
         let Some(mut v) = StateVecs::split(&mut arena[..], self.layout(n, m)) else {
-            out.torque.fill(0.0);
+            o.torque.fill(0.0);
             return Err(TickError::StateBuffers);
         };
         v.t_dis_hold.copy_from_slice(v.t_dis_hat);
@@ -736,19 +777,15 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         v.sigma_hold.copy_from_slice(v.sigma_dis_hat);
         v.torque_hold.copy_from_slice(v.torque_prev);
         v.c_hat_hold.copy_from_slice(v.c_hat);
-        match self.tick(st, &mut v, input, out, n, m) {
-            Ok(()) => {
-                // `t · 0` is ±0 for a finite `t`, NaN otherwise (`linalg::first_non_finite`).
-                let mut acc = 0.0;
-                for t in &out.torque[..n] {
-                    acc += t * 0.0;
-                }
-                if acc == 0.0 {
-                    Ok(())
-                } else {
-                    self.numerical_fault(state, input, out)
-                }
-            }
+        let r = self.tick(st, &mut v, &inp, &mut o, n, m);
+        // `t · 0` is ±0 for a finite `t`, NaN otherwise (`linalg::first_non_finite`).
+        let mut acc = 0.0;
+        for t in &o.torque[..n] {
+            acc += t * 0.0;
+        }
+        match r {
+            Ok(()) if acc == 0.0 => Ok(()),
+            Ok(()) => self.numerical_fault(state, input, out),
             Err(e) => self.reject(state, input, out, e),
         }
     }
@@ -823,64 +860,79 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         Err(TickError::Numerical)
     }
 
-    /// `true` exactly when [`check`](Umc::check) accepts the tick: every length, finiteness,
-    /// sign and period condition of `check` in one pass without early exits (finiteness as
-    /// one multiply-add per entry, [`first_non_finite`]'s test).
+    /// The input and the output cut to `n` joints, `m` task axes and `coords` coordinates
+    /// (`self.dims`; literals in the size-specialised tick), exactly when
+    /// [`check`](Umc::check) accepts the tick: every length, finiteness, sign and period
+    /// condition of `check` (finiteness as one multiply-add per entry without early exits,
+    /// [`first_non_finite`]'s test). The lengths are tested for equality once, here, so the
+    /// tick's uses of the slices have no bounds checks.
     #[inline(always)]
-    fn input_ok(&self, input: &TickInput<'_>, out: &TickOutput, n: usize, m: usize) -> bool {
-        let coords = self.dims.coords;
+    fn accept<'i, 'o>(
+        &self,
+        input: &TickInput<'i>,
+        out: &'o mut TickOutput,
+        n: usize,
+        m: usize,
+        coords: usize,
+    ) -> Option<(TickInput<'i>, OutView<'o>)> {
         let sig = self.sigma_len();
-        let mut ok = out.torque.len() == n
-            && out.x.len() == coords
-            && (out.e.len() == m)
-                & (out.xd.len() == m)
-                & (out.s.len() == m)
-                & (out.eta.len() == m)
-                & (out.sigma_x.len() == m)
-                & (out.alpha.len() == m)
-                & (out.force.len() == m)
-                & (out.xdd_des.len() == m)
-                & (out.mode.len() == m)
-                & (out.sigma_q.len() == n)
-                & (out.t_dis_hat.len() == n)
-                & (out.qdd_des.len() == n)
-                & (out.sigma_dis_hat.len() == sig)
-            && (input.q.len() == n)
-                & (input.qd.len() == n)
-                & (input.x_ref.len() == coords)
-                & (input.xd_ref.len() == m)
-                & (input.xdd_ref.len() == m)
-                & (input.f_pos.len() == m)
-                & (input.f_neg.len() == m);
-        if !ok {
-            return false;
-        }
+        let o = OutView {
+            torque: exact(&mut out.torque, n)?,
+            x: exact(&mut out.x, coords)?,
+            e: exact(&mut out.e, m)?,
+            xd: exact(&mut out.xd, m)?,
+            s: exact(&mut out.s, m)?,
+            eta: exact(&mut out.eta, m)?,
+            sigma_x: exact(&mut out.sigma_x, m)?,
+            sigma_q: exact(&mut out.sigma_q, n)?,
+            alpha: exact(&mut out.alpha, m)?,
+            mode: exact(&mut out.mode, m)?,
+            force: exact(&mut out.force, m)?,
+            t_dis_hat: exact(&mut out.t_dis_hat, n)?,
+            sigma_dis_hat: exact(&mut out.sigma_dis_hat, sig)?,
+            xdd_des: exact(&mut out.xdd_des, m)?,
+            qdd_des: exact(&mut out.qdd_des, n)?,
+            torque_saturated: &mut out.torque_saturated,
+            speed_limited: &mut out.speed_limited,
+        };
+        let i = TickInput {
+            q: exact_ref(input.q, n)?,
+            qd: exact_ref(input.qd, n)?,
+            x_ref: exact_ref(input.x_ref, coords)?,
+            xd_ref: exact_ref(input.xd_ref, m)?,
+            xdd_ref: exact_ref(input.xdd_ref, m)?,
+            f_pos: exact_ref(input.f_pos, m)?,
+            f_neg: exact_ref(input.f_neg, m)?,
+            force: match (self.params.force_source, input.force) {
+                (ForceSource::Measured, Some(f)) => Some(exact_ref(f, m)?),
+                (ForceSource::ReactionObserver { .. }, None) => None,
+                _ => return None,
+            },
+            dt: input.dt,
+        };
         let mut acc = 0.0;
-        for v in [&input.q[..n], &input.qd[..n], &input.x_ref[..coords]] {
+        for v in [i.q, i.qd, i.x_ref, i.xd_ref, i.xdd_ref, i.f_pos, i.f_neg] {
             for x in v {
                 acc += x * 0.0;
             }
         }
-        let (f_pos, f_neg) = (&input.f_pos[..m], &input.f_neg[..m]);
-        for v in [&input.xd_ref[..m], &input.xdd_ref[..m], f_pos, f_neg] {
-            for x in v {
+        if let Some(f) = i.force {
+            for x in f {
                 acc += x * 0.0;
             }
         }
-        for (p, q) in f_pos.iter().zip(f_neg) {
+        let mut ok = true;
+        for (p, q) in i.f_pos.iter().zip(i.f_neg) {
             ok &= (*p > 0.0) & (*q < 0.0);
         }
-        match (self.params.force_source, input.force) {
-            (ForceSource::Measured, Some(f)) if f.len() == m => {
-                for x in &f[..m] {
-                    acc += x * 0.0;
-                }
-            }
-            (ForceSource::ReactionObserver { .. }, None) => {}
-            _ => return false,
-        }
         // A NaN period fails `dt > 0`, an infinite one `dt <= MAX`.
-        ok & (acc == 0.0) & (input.dt > 0.0) & (input.dt <= f64::MAX)
+        (ok & (acc == 0.0) & (i.dt > 0.0) & (i.dt <= f64::MAX)).then_some((i, o))
+    }
+
+    /// `true` exactly when [`check`](Umc::check) accepts the tick ([`accept`](Umc::accept)).
+    #[cfg(test)]
+    fn input_ok(&self, input: &TickInput<'_>, out: &mut TickOutput, n: usize, m: usize) -> bool {
+        self.accept(input, out, n, m, self.dims.coords).is_some()
     }
 
     fn check(&self, input: &TickInput<'_>, out: &TickOutput) -> Result<(), TickError> {
@@ -1080,7 +1132,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         st: &mut StateCore<K, I, M>,
         v: &mut VecsMut<'_>,
         input: &TickInput<'_>,
-        out: &mut TickOutput,
+        out: &mut OutView<'_>,
         n: usize,
         m: usize,
     ) -> Result<(), TickError> {
@@ -1232,7 +1284,16 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             input.f_neg,
             v.offset,
             v.delta_dot,
-            out,
+            stages::AttractionOut {
+                xd: out.xd,
+                e: out.e,
+                force: out.force,
+                s: out.s,
+                eta: out.eta,
+                mode: out.mode,
+                alpha: out.alpha,
+                sigma_x: out.sigma_x,
+            },
             m,
         );
         if p.stiffness.enabled && p.task_alpha == TaskAlpha::Consistent {
@@ -1290,7 +1351,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         }
 
         // Input force (4): T = A_n q̈_des + T̂_dis, then the torque and torque-rate limits.
-        out.torque_saturated = stages::input_force_sized(
+        *out.torque_saturated = stages::input_force_sized(
             &st.inertia,
             &out.qdd_des[..n],
             &v.t_dis_hat[..n],
@@ -1314,7 +1375,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         st: &mut StateCore<K, I, M>,
         v: &mut VecsMut<'_>,
         input: &TickInput<'_>,
-        out: &TickOutput,
+        out: &OutView<'_>,
     ) {
         let p = &self.params;
         st.has_model =
@@ -1393,7 +1454,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         input: &TickInput<'_>,
         advance: bool,
         dt: f64,
-        out: &mut TickOutput,
+        out: &mut OutView<'_>,
     ) {
         let p = &self.params;
         let sp = &p.stiffness;
@@ -1467,7 +1528,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         v: &mut VecsMut<'_>,
         advance: bool,
         dt: f64,
-        out: &mut TickOutput,
+        out: &mut OutView<'_>,
     ) -> Result<(), TickError> {
         let p = &self.params;
         let (n, m) = (self.dims.dof, self.dims.task);
@@ -1510,7 +1571,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         }
         v.sigma_prev.copy_from_slice(&out.sigma_q);
         out.xdd_des.fill(0.0);
-        out.speed_limited = false;
+        *out.speed_limited = false;
         Ok(())
     }
 
@@ -1523,7 +1584,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         input: &TickInput<'_>,
         advance: bool,
         dt: f64,
-        out: &mut TickOutput,
+        out: &mut OutView<'_>,
         m: usize,
     ) {
         let p = &self.params;
@@ -1562,7 +1623,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             &v.sigma_dis_hat[..m],
             &mut out.xdd_des[..m],
         );
-        out.speed_limited = stages::saturated_speed_limit(
+        *out.speed_limited = stages::saturated_speed_limit(
             &p.anti_windup.saturated_speed_limit[..m],
             p.anti_windup.governor_bandwidth,
             &out.mode[..m],
@@ -1582,13 +1643,13 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         st: &mut StateCore<K, I, M>,
         v: &mut VecsMut<'_>,
         input: &TickInput<'_>,
-        out: &mut TickOutput,
+        out: &mut OutView<'_>,
         n: usize,
         m: usize,
     ) {
         let p = &self.params;
         let lit = p.task_alpha == TaskAlpha::PaperLiteral;
-        let applied = p.anti_windup.observe_applied_acceleration && out.torque_saturated;
+        let applied = p.anti_windup.observe_applied_acceleration && *out.torque_saturated;
         let tmp = &mut v.tmp_n[..n];
         if applied {
             for ((t, u), d) in tmp.iter_mut().zip(&out.torque[..n]).zip(&v.t_dis_hat[..n]) {
@@ -1837,7 +1898,7 @@ mod tests {
                     };
                     let checked = umc.check(&input, &out);
                     assert_eq!(
-                        umc.input_ok(&input, &out, n, n),
+                        umc.input_ok(&input, &mut out, n, n),
                         checked.is_ok(),
                         "{input:?}"
                     );

@@ -212,7 +212,30 @@ pub fn attraction_force(
     out: &mut TickOutput,
 ) {
     let m = out.s.len();
-    attraction_force_sized(p, xd_ref, f_pos, f_neg, offset, delta_dot, out, m);
+    let o = AttractionOut {
+        xd: &out.xd,
+        e: &out.e,
+        force: &out.force,
+        s: &mut out.s,
+        eta: &mut out.eta,
+        mode: &mut out.mode,
+        alpha: &mut out.alpha,
+        sigma_x: &mut out.sigma_x,
+    };
+    attraction_force_sized(p, xd_ref, f_pos, f_neg, offset, delta_dot, o, m);
+}
+
+/// The buffers [`attraction_force_sized`] reads (`xd`, `e`, `force`) and writes, those of a
+/// [`TickOutput`] or of the tick's view of one.
+pub(crate) struct AttractionOut<'a> {
+    pub(crate) xd: &'a [f64],
+    pub(crate) e: &'a [f64],
+    pub(crate) force: &'a [f64],
+    pub(crate) s: &'a mut [f64],
+    pub(crate) eta: &'a mut [f64],
+    pub(crate) mode: &'a mut [AxisMode],
+    pub(crate) alpha: &'a mut [f64],
+    pub(crate) sigma_x: &'a mut [f64],
 }
 
 /// [`attraction_force`] for `m` task axes.
@@ -225,14 +248,14 @@ pub(crate) fn attraction_force_sized(
     f_neg: &[f64],
     offset: &[f64],
     delta_dot: &[f64],
-    out: &mut TickOutput,
+    out: AttractionOut<'_>,
     m: usize,
 ) {
     // Every slice cut to the task length once, so that the loop has no bounds checks.
     let (c, rho, d_en) = (&p.c[..m], &p.rho[..m], &p.d_en[..m]);
     let (xd_ref, f_pos, f_neg) = (&xd_ref[..m], &f_pos[..m], &f_neg[..m]);
     let (offset, delta_dot) = (&offset[..m], &delta_dot[..m]);
-    let TickOutput {
+    let AttractionOut {
         xd,
         e,
         force,
@@ -241,7 +264,6 @@ pub(crate) fn attraction_force_sized(
         mode: mode_out,
         alpha,
         sigma_x,
-        ..
     } = out;
     let (xd, e, force) = (&xd[..m], &e[..m], &force[..m]);
     let (s_out, eta_out, mode_out) = (&mut s_out[..m], &mut eta_out[..m], &mut mode_out[..m]);
