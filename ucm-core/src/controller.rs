@@ -404,9 +404,8 @@ state_vecs! {
         /// σ-observer poles for α = 1 and α = ρ D_en (per task axis or per joint).
         a_sigma_free,
         a_sigma_sat,
-        /// The poles and loop gains of this tick's σ-observer, per axis.
+        /// The poles of this tick's σ-observer, per axis.
         a_sigma,
-        alpha_sigma,
         sigma_prev,
         /// Acceleration fed to the σ-observer last tick: task (consistent) or joint (literal).
         u_prev,
@@ -622,11 +621,10 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         } else {
             inertia.clear();
         }
-        // Zero but for the loop gains (1) and a given posture. `len` overflows only for
-        // dimensions no allocation could hold.
+        // Zero but for a given posture. `len` overflows only for dimensions no allocation
+        // could hold.
         let mut arena = vec![0.0; layout.len().unwrap_or(0)];
         if let Some(v) = StateVecs::split(&mut arena[..], layout) {
-            v.alpha_sigma.fill(1.0);
             if let Some(posture) = &self.params.null_space.posture {
                 v.posture.copy_from_slice(posture);
             }
@@ -1533,8 +1531,6 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         let p = &self.params;
         let (n, m) = (self.dims.dof, self.dims.task);
         let any_sat = out.mode.iter().any(|m| m.is_force());
-        let alpha = if any_sat { literal_alpha_sat(p) } else { 1.0 };
-        v.alpha_sigma.fill(alpha);
         let lambda2 = p.singularity_damping * p.singularity_damping;
         for r in 0..n {
             for c in 0..n {
