@@ -199,8 +199,11 @@ pub(crate) fn gram_tr_lower_impl(sw: &[f64], m: usize, n: usize, lambda2: f64, s
 #[inline(always)]
 pub fn copy(dst: &mut [f64], src: &[f64]) {
     let n = dst.len();
-    fixed_size!(n, |n| dst[..n].copy_from_slice(&src[..n]));
     debug_assert_eq!(src.len(), n);
+    // Empty is common (the RFOB's filter sections of a first-order filter): no call.
+    if n != 0 {
+        fixed_size!(n, |n| dst[..n].copy_from_slice(&src[..n]));
+    }
 }
 
 /// The index of the first non-finite entry of `v`. The common case, every entry finite, is
