@@ -164,6 +164,68 @@ pub struct Umc<K, I, M = ()> {
     dims: KinematicsDims,
     /// `A_n` at `q = 0` if it was valid there (the initial value of every state's inertia).
     a_n0: Option<DMatrix<f64>>,
+    /// The parameter vectors the tick reads, copied from `params` into one allocation (see
+    /// [`ParamVecs`]), so that one length check per tick covers them all.
+    param_vecs: Vec<f64>,
+}
+
+/// The per-axis and per-joint parameter vectors the tick reads ([`UmcParams`]' `c`, `k`,
+/// `rho`, `d_en`, `soft_start_speed`, `anti_windup.saturated_speed_limit`, `m` entries each,
+/// then `torque_limit` and `torque_rate_limit`, `n` each), cut from `Umc::param_vecs` once per
+/// tick, at offsets that are literals of the size-specialised tick.
+struct ParamVecs<'a> {
+    c: &'a [f64],
+    k: &'a [f64],
+    rho: &'a [f64],
+    d_en: &'a [f64],
+    soft_start_speed: &'a [f64],
+    saturated_speed_limit: &'a [f64],
+    torque_limit: &'a [f64],
+    torque_rate_limit: &'a [f64],
+}
+
+impl<'a> ParamVecs<'a> {
+    /// The vectors of `p` in the order of `split` (`p` validated for `n` joints, `m` axes).
+    fn collect(p: &UmcParams) -> Vec<f64> {
+        let mut v = Vec::new();
+        for x in [
+            &p.c,
+            &p.k,
+            &p.rho,
+            &p.d_en,
+            &p.soft_start_speed,
+            &p.anti_windup.saturated_speed_limit,
+            &p.torque_limit,
+            &p.torque_rate_limit,
+        ] {
+            v.extend_from_slice(x);
+        }
+        v
+    }
+
+    /// Cuts `v` (made by `collect`) for `n` joints and `m` axes (`None` if its length is not
+    /// `6 m + 2 n`).
+    #[inline(always)]
+    fn split(v: &'a [f64], n: usize, m: usize) -> Option<Self> {
+        let v = exact_ref(v, 6 * m + 2 * n)?;
+        let (c, v) = v.split_at_checked(m)?;
+        let (k, v) = v.split_at_checked(m)?;
+        let (rho, v) = v.split_at_checked(m)?;
+        let (d_en, v) = v.split_at_checked(m)?;
+        let (soft_start_speed, v) = v.split_at_checked(m)?;
+        let (saturated_speed_limit, v) = v.split_at_checked(m)?;
+        let (torque_limit, torque_rate_limit) = v.split_at_checked(n)?;
+        Some(Self {
+            c,
+            k,
+            rho,
+            d_en,
+            soft_start_speed,
+            saturated_speed_limit,
+            torque_limit,
+            torque_rate_limit,
+        })
+    }
 }
 
 /// The mutable half of a controller: every buffer and every observer memory a tick writes,
@@ -557,6 +619,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         // A configuration-dependent inertia is checked at every tick instead (q = 0 may not
         // even be a valid configuration, e.g. of a closed chain).
         Ok(Self {
+            param_vecs: ParamVecs::collect(&params),
             params,
             kin,
             inertia,
@@ -1138,6 +1201,10 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         let dt = input.dt;
         let lambda2 = p.singularity_damping * p.singularity_damping;
         let (q, qd) = (&input.q[..n], &input.qd[..n]);
+        // `with_model` made `param_vecs` for these lengths.
+        let Some(pv) = ParamVecs::split(&self.param_vecs, n, m) else {
+            return Err(TickError::StateBuffers);
+        };
 
         // Kinematics: x(q), J(q), e = x ⊖ x_ref (26), ẋ = J q̇.
         self.kin
@@ -1276,7 +1343,9 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
 
         // Attraction force (27)-(28), loop gain (15); σ^q = Jᵀ σ^x (29).
         stages::attraction_force_sized(
-            p,
+            pv.c,
+            pv.rho,
+            pv.d_en,
             input.xd_ref,
             input.f_pos,
             input.f_neg,
@@ -1310,7 +1379,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         match p.task_alpha {
             TaskAlpha::PaperLiteral => self.sigma_per_joint(st, v, advance, dt, out)?,
             TaskAlpha::Consistent => {
-                self.sigma_per_task_axis(v, input, advance, dt, out, m);
+                self.sigma_per_task_axis(v, &pv, input, advance, dt, out, m);
                 // q̈_des = J# ẍ_des + N q̈_0, J# = A⁻¹Jᵀ(J A⁻¹ Jᵀ + λ²I)⁻¹.
                 stages::consistent_inverse_factored_sized(
                     st.jac.as_slice(),
@@ -1353,15 +1422,15 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             &st.inertia,
             &out.qdd_des[..n],
             &v.t_dis_hat[..n],
-            &p.torque_limit[..n],
-            &p.torque_rate_limit[..n],
+            pv.torque_limit,
+            pv.torque_rate_limit,
             &v.torque_prev[..n],
             dt,
             &mut out.torque[..n],
             n,
         );
 
-        self.remember(st, v, input, out, n, m);
+        self.remember(st, v, &pv, input, out, n, m);
         Ok(())
     }
 
@@ -1574,9 +1643,11 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
     /// [`TaskAlpha::Consistent`]: (16) fed forward, (21)-(22) per task axis with α^x, the
     /// anti-windup speed limit; writes `out.xdd_des`.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn sigma_per_task_axis(
         &self,
         v: &mut VecsMut<'_>,
+        pv: &ParamVecs<'_>,
         input: &TickInput<'_>,
         advance: bool,
         dt: f64,
@@ -1586,7 +1657,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         let p = &self.params;
         let mode = &out.mode[..m];
         stages::known_part(
-            &p.c[..m],
+            pv.c,
             mode,
             &out.xd[..m],
             &input.xd_ref[..m],
@@ -1612,7 +1683,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         }
         stages::control_law(
             p.law,
-            &p.k[..m],
+            pv.k,
             &out.sigma_x[..m],
             &out.alpha[..m],
             Some(&v.known[..m]),
@@ -1620,7 +1691,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             &mut out.xdd_des[..m],
         );
         *out.speed_limited = stages::saturated_speed_limit(
-            &p.anti_windup.saturated_speed_limit[..m],
+            pv.saturated_speed_limit,
             p.anti_windup.governor_bandwidth,
             &out.mode[..m],
             &out.xd[..m],
@@ -1634,10 +1705,12 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
     /// one the saturated torque produces, q̈ = A_n⁻¹(T_sat − T̂_dis)), the torques and velocity
     /// the DOB differentiates, the soft-start offset, the diagnostics.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn remember(
         &self,
         st: &mut StateCore<K, I, M>,
         v: &mut VecsMut<'_>,
+        pv: &ParamVecs<'_>,
         input: &TickInput<'_>,
         out: &mut OutView<'_>,
         n: usize,
@@ -1681,7 +1754,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         // Soft start: δ̈ = −2ωδ̇ − ω²δ, |δ̇| ≤ v (semi-implicit Euler; ωΔt < 1 is validated).
         let w = p.soft_start_bandwidth;
         let dt = input.dt;
-        let speed = &p.soft_start_speed[..m];
+        let speed = &pv.soft_start_speed[..m];
         for ((offset, delta_dot), &v) in v.offset[..m]
             .iter_mut()
             .zip(&mut v.delta_dot[..m])

@@ -222,7 +222,8 @@ pub fn attraction_force(
         alpha: &mut out.alpha,
         sigma_x: &mut out.sigma_x,
     };
-    attraction_force_sized(p, xd_ref, f_pos, f_neg, offset, delta_dot, o, m);
+    let (c, rho, d_en) = (&p.c[..], &p.rho[..], &p.d_en[..]);
+    attraction_force_sized(c, rho, d_en, xd_ref, f_pos, f_neg, offset, delta_dot, o, m);
 }
 
 /// The buffers [`attraction_force_sized`] reads (`xd`, `e`, `force`) and writes, those of a
@@ -242,7 +243,9 @@ pub(crate) struct AttractionOut<'a> {
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(crate) fn attraction_force_sized(
-    p: &UmcParams,
+    c: &[f64],
+    rho: &[f64],
+    d_en: &[f64],
     xd_ref: &[f64],
     f_pos: &[f64],
     f_neg: &[f64],
@@ -252,7 +255,7 @@ pub(crate) fn attraction_force_sized(
     m: usize,
 ) {
     // Every slice cut to the task length once, so that the loop has no bounds checks.
-    let (c, rho, d_en) = (&p.c[..m], &p.rho[..m], &p.d_en[..m]);
+    let (c, rho, d_en) = (&c[..m], &rho[..m], &d_en[..m]);
     let (xd_ref, f_pos, f_neg) = (&xd_ref[..m], &f_pos[..m], &f_neg[..m]);
     let (offset, delta_dot) = (&offset[..m], &delta_dot[..m]);
     let AttractionOut {
