@@ -687,10 +687,10 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         // Zero but for a given posture. `len` overflows only for dimensions no allocation
         // could hold.
         let mut arena = vec![0.0; layout.len().unwrap_or(0)];
-        if let Some(v) = StateVecs::split(&mut arena[..], layout) {
-            if let Some(posture) = &self.params.null_space.posture {
-                v.posture.copy_from_slice(posture);
-            }
+        if let Some(v) = StateVecs::split(&mut arena[..], layout)
+            && let Some(posture) = &self.params.null_space.posture
+        {
+            v.posture.copy_from_slice(posture);
         }
         UmcState {
             core: StateCore {
@@ -1208,9 +1208,9 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
 
         // Kinematics: x(q), J(q), e = x ⊖ x_ref (26), ẋ = J q̇.
         self.kin
-            .forward(&mut st.kin_scratch, q, &mut out.x, &mut st.jac)
+            .forward(&mut st.kin_scratch, q, out.x, &mut st.jac)
             .map_err(TickError::Kinematics)?;
-        self.kin.task_error(&out.x, input.x_ref, &mut out.e[..m]);
+        self.kin.task_error(out.x, input.x_ref, &mut out.e[..m]);
         // stages::task_velocity
         mat_vec_impl(st.jac.as_slice(), m, n, qd, &mut out.xd[..m]);
 
@@ -1327,7 +1327,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         match input.force {
             Some(f) => out.force[..m].copy_from_slice(&f[..m]),
             None => {
-                self.rfob_friction(st, v, input, &out.force, advance, dt);
+                self.rfob_friction(st, v, input, out.force, advance, dt);
                 stages::task_force_sized(
                     st.jac.as_slice(),
                     &v.t_ext_corr[..n],
@@ -1634,7 +1634,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             // (22): q̈_des = σ̂_dis − (α^q)⁻¹ Ψ(σ^q), K per joint.
             out.qdd_des[i] = v.sigma_dis_hat[i] - v.tmp_n2[i];
         }
-        v.sigma_prev.copy_from_slice(&out.sigma_q);
+        v.sigma_prev.copy_from_slice(out.sigma_q);
         out.xdd_des.fill(0.0);
         *out.speed_limited = false;
         Ok(())
@@ -1740,10 +1740,10 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             && matches!(p.force_source, ForceSource::ReactionObserver { .. })
         {
             // This tick's modes, read by the exogenous term next tick (only there).
-            st.mode_prev.copy_from_slice(&out.mode);
+            st.mode_prev.copy_from_slice(out.mode);
             // The unlimited command T^cmd = A_n q̈_des + T̂_dis of this tick.
             copy(v.torque_cmd_prev2, v.torque_cmd_prev);
-            st.inertia.mul(&out.qdd_des, v.torque_cmd_prev);
+            st.inertia.mul(out.qdd_des, v.torque_cmd_prev);
             for i in 0..n {
                 v.torque_cmd_prev[i] += v.t_dis_hat[i];
             }
