@@ -41,6 +41,14 @@ pub trait Workload {
     }
 }
 
+/// Counts a refused or faulted tick ([`Workload::failures`]).
+#[inline(always)]
+fn tally(failures: &mut usize, tick: Result<(), ucm_core::TickError>) {
+    if tick.is_err() {
+        *failures += 1;
+    }
+}
+
 /// Length of [`PantographTick`]'s table of tick inputs (0.2 s at 200 µs; the trajectory is
 /// periodic over it, so cycling through it has no jump).
 pub const PANTOGRAPH_INPUT_TICKS: usize = 1000;
@@ -134,13 +142,10 @@ impl Workload for PantographTick {
             force: Some(&[0.0, 0.1]),
             dt: 200e-6,
         };
-        if self
-            .umc
-            .step(&mut self.state, &input, &mut self.out)
-            .is_err()
-        {
-            self.failures += 1;
-        }
+        tally(
+            &mut self.failures,
+            self.umc.step(&mut self.state, &input, &mut self.out),
+        );
     }
 
     fn failures(&self) -> usize {
@@ -291,13 +296,10 @@ impl<I: ucm_core::NominalInertia, K: Kinematics> Workload for PandaTick<I, K> {
             force: Some(&[0.0, 0.0, 1.0, 0.0, 0.0, 0.0]),
             dt: 1e-3,
         };
-        if self
-            .umc
-            .step(&mut self.state, &input, &mut self.out)
-            .is_err()
-        {
-            self.failures += 1;
-        }
+        tally(
+            &mut self.failures,
+            self.umc.step(&mut self.state, &input, &mut self.out),
+        );
     }
 
     fn failures(&self) -> usize {
