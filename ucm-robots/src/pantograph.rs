@@ -109,6 +109,7 @@ impl MotorData {
     }
 
     /// Reflected rotor inertia at the output, `J_r N²`, kg·m².
+    #[inline]
     pub fn reflected_inertia(&self) -> f64 {
         self.rotor_inertia * self.gear_ratio * self.gear_ratio
     }
@@ -125,6 +126,7 @@ impl MotorData {
 
     /// Friction torque at the output at joint velocity `qd` (rad/s), N·m: smooth Coulomb
     /// plus viscous, opposing the motion when subtracted from the drive torque.
+    #[inline]
     pub fn friction(&self, qd: f64) -> f64 {
         self.coulomb_friction * (qd / self.friction_smoothing).tanh() + self.viscous_friction * qd
     }
@@ -466,6 +468,7 @@ impl PantographPlant {
 
     /// The non-zero body Jacobians at `g`: the proximal CoM directions and the distal links'
     /// CoM Jacobians (the distal angular rows are `g.theta_jac`, the end mass's is `g.jac`).
+    #[inline]
     fn body_jacobians(&self, g: &Geometry) -> BodyJacobians {
         let p = &self.params;
         let pc = p.proximal.com;
@@ -493,6 +496,7 @@ impl PantographPlant {
     /// `M(q)` from the body Jacobians: the sum of the module docs over the five bodies and the
     /// rotors, without the products with the structural zeros (the proximal links move with
     /// their own joint only, the end mass has no rotational inertia).
+    #[inline]
     fn mass_matrix_from(&self, g: &Geometry, b: &BodyJacobians) -> Mat2 {
         let p = &self.params;
         let (pm, pi) = (p.proximal.mass, p.proximal.inertia);
@@ -536,6 +540,7 @@ impl PantographPlant {
     }
 
     /// Velocity-product (Coriolis and centrifugal) torque `h(q, q̇)`, N·m, exact (module docs).
+    #[inline]
     fn bias_from(&self, s: &PlantState, g: &Geometry, b: &BodyJacobians) -> [f64; 2] {
         let p = &self.params;
         let qd = s.qd;
@@ -591,6 +596,7 @@ impl PantographPlant {
     }
 
     /// Gravity torque `τ_g = Σ m_b J_{v,b}ᵀ g`, N·m (zero with the default horizontal plane).
+    #[inline]
     fn gravity_from(&self, g: &Geometry, b: &BodyJacobians) -> [f64; 2] {
         let p = &self.params;
         let gr = p.gravity;
@@ -635,6 +641,7 @@ impl PantographPlant {
     /// [`acceleration`](Self::acceleration) with the geometry at `s.q` already evaluated:
     /// one evaluation of the body Jacobians for `M`, `h` and `τ_g`, then the 2 × 2 solve by
     /// Cramer's rule.
+    #[inline]
     pub fn acceleration_at(
         &self,
         s: &PlantState,
