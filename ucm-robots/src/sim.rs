@@ -585,6 +585,7 @@ impl PlantSim {
         Ok(self.contact_at(t, g.p, task_velocity(&g, s.qd)))
     }
 
+    #[inline]
     fn contact_at(&self, t: f64, p: [f64; 2], v: [f64; 2]) -> ContactState {
         let mut c = ContactState::default();
         for ob in &self.obstacles {
@@ -600,22 +601,21 @@ impl PlantSim {
     }
 
     fn deriv(&self, t: f64, s: &PlantState, tau: [f64; 2]) -> Result<[f64; 4], PlantFault> {
-        let g = self.plant.geometry(s.q).map_err(|_| PlantFault)?;
-        self.deriv_at(t, s, &g, tau)
+        // A match, not `map_err(..)?`: the geometry is used where it lies, not moved into a
+        // second `Result`.
+        match self.plant.geometry(s.q) {
+            Ok(g) => Ok(self.deriv_at(t, s, &g, tau)),
+            Err(_) => Err(PlantFault),
+        }
     }
 
-    fn deriv_at(
-        &self,
-        t: f64,
-        s: &PlantState,
-        g: &Geometry,
-        tau: [f64; 2],
-    ) -> Result<[f64; 4], PlantFault> {
+    #[inline]
+    fn deriv_at(&self, t: f64, s: &PlantState, g: &Geometry, tau: [f64; 2]) -> [f64; 4] {
         let c = self.contact_at(t, g.p, task_velocity(g, s.qd));
         let qdd = self
             .plant
             .acceleration_at(s, g, tau, [-c.f_e[0], -c.f_e[1]], self.friction);
-        Ok([s.qd[0], s.qd[1], qdd[0], qdd[1]])
+        [s.qd[0], s.qd[1], qdd[0], qdd[1]]
     }
 
     /// Advances the state from `t` by `dt` with `substeps` RK4 steps, torque `tau` held.
@@ -636,7 +636,7 @@ impl PlantSim {
             let s = self.state;
             let k1 = if n == 0 {
                 let g = self.geometry_at(s.q)?;
-                self.deriv_at(t0, &s, &g, tau)?
+                self.deriv_at(t0, &s, &g, tau)
             } else {
                 self.deriv(t0, &s, tau)?
             };
