@@ -155,7 +155,7 @@ impl Shape {
 
     /// Penetration of the point `p` (m) into the shape displaced by `offset` (m), or `None`
     /// outside.
-    #[inline]
+    #[inline(always)]
     pub fn penetration(&self, p: [f64; 3], offset: [f64; 3]) -> Option<Penetration> {
         let p = sub3(p, offset);
         let zero = [0.0; 3];
@@ -359,7 +359,7 @@ impl Obstacle {
     }
 
     /// Contact force at time `t` (s) on a robot point at `p` (m) moving at `v` (m/s).
-    #[inline]
+    #[inline(always)]
     pub fn force(&self, t: f64, p: [f64; 3], v: [f64; 3]) -> ContactForce {
         let off = [
             self.velocity[0] * t,

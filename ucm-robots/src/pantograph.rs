@@ -264,7 +264,7 @@ impl PantographPlant {
     }
 
     /// Forward geometry at `q`.
-    #[inline]
+    #[inline(always)]
     pub fn geometry(&self, q: [f64; 2]) -> Result<Geometry, AssemblyFault> {
         let p = &self.params;
         if !(q[0].is_finite() && q[1].is_finite()) {
@@ -468,7 +468,7 @@ impl PantographPlant {
 
     /// The non-zero body Jacobians at `g`: the proximal CoM directions and the distal links'
     /// CoM Jacobians (the distal angular rows are `g.theta_jac`, the end mass's is `g.jac`).
-    #[inline]
+    #[inline(always)]
     fn body_jacobians(&self, g: &Geometry) -> BodyJacobians {
         let p = &self.params;
         let pc = p.proximal.com;
@@ -496,7 +496,7 @@ impl PantographPlant {
     /// `M(q)` from the body Jacobians: the sum of the module docs over the five bodies and the
     /// rotors, without the products with the structural zeros (the proximal links move with
     /// their own joint only, the end mass has no rotational inertia).
-    #[inline]
+    #[inline(always)]
     fn mass_matrix_from(&self, g: &Geometry, b: &BodyJacobians) -> Mat2 {
         let p = &self.params;
         let (pm, pi) = (p.proximal.mass, p.proximal.inertia);
@@ -540,7 +540,7 @@ impl PantographPlant {
     }
 
     /// Velocity-product (Coriolis and centrifugal) torque `h(q, q̇)`, N·m, exact (module docs).
-    #[inline]
+    #[inline(always)]
     fn bias_from(&self, s: &PlantState, g: &Geometry, b: &BodyJacobians) -> [f64; 2] {
         let p = &self.params;
         let qd = s.qd;
@@ -641,7 +641,7 @@ impl PantographPlant {
     /// [`acceleration`](Self::acceleration) with the geometry at `s.q` already evaluated:
     /// one evaluation of the body Jacobians for `M`, `h` and `τ_g`, then the 2 × 2 solve by
     /// Cramer's rule.
-    #[inline]
+    #[inline(always)]
     pub fn acceleration_at(
         &self,
         s: &PlantState,

@@ -585,7 +585,7 @@ impl PlantSim {
         Ok(self.contact_at(t, g.p, task_velocity(&g, s.qd)))
     }
 
-    #[inline]
+    #[inline(always)]
     fn contact_at(&self, t: f64, p: [f64; 2], v: [f64; 2]) -> ContactState {
         let mut c = ContactState::default();
         for ob in &self.obstacles {
@@ -600,6 +600,12 @@ impl PlantSim {
         c
     }
 
+    /// One RK stage. It is compiled as one piece of straight-line code in [`Self::advance`]:
+    /// `#[inline(always)]` here, on `deriv_at`, `contact_at`, and on the plant's and the
+    /// obstacles' functions they call (with `#[inline]` alone, LLVM kept two or three of them
+    /// as calls, the values passed through memory: 74.1 M instead of 67.7 M instructions for
+    /// 1 s of Exp-1).
+    #[inline(always)]
     fn deriv(&self, t: f64, s: &PlantState, tau: [f64; 2]) -> Result<[f64; 4], PlantFault> {
         // A match, not `map_err(..)?`: the geometry is used where it lies, not moved into a
         // second `Result`.
@@ -609,7 +615,7 @@ impl PlantSim {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn deriv_at(&self, t: f64, s: &PlantState, g: &Geometry, tau: [f64; 2]) -> [f64; 4] {
         let c = self.contact_at(t, g.p, task_velocity(g, s.qd));
         let qdd = self
