@@ -640,11 +640,13 @@ impl PlantSim {
         for n in 0..substeps {
             let t0 = t + n as f64 * h;
             let s = self.state;
-            let k1 = if n == 0 {
-                let g = self.geometry_at(s.q)?;
-                self.deriv_at(t0, &s, &g, tau)
-            } else {
-                self.deriv(t0, &s, tau)?
+            // The first stage reuses the geometry of the last `sense` where it lies (as
+            // `geometry_at` would, without copying it out).
+            let k1 = match &self.sensed {
+                Some(c) if n == 0 && c.key == geometry_key(&self.plant, s.q) => {
+                    self.deriv_at(t0, &s, &c.geometry, tau)
+                }
+                _ => self.deriv(t0, &s, tau)?,
             };
             let k2 = self.deriv(t0 + h / 2.0, &add(&s, &k1, h / 2.0), tau)?;
             let k3 = self.deriv(t0 + h / 2.0, &add(&s, &k2, h / 2.0), tau)?;
