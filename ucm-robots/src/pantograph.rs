@@ -650,19 +650,42 @@ impl PantographPlant {
         f_env: [f64; 2],
         friction: bool,
     ) -> [f64; 2] {
+        let fr = self.friction_torque(s.qd, friction);
+        self.acceleration_with_friction(s, g, tau, f_env, fr)
+    }
+
+    /// The joints' friction torques `τ_f(q̇)` (N·m), zero with friction off.
+    #[inline(always)]
+    pub(crate) fn friction_torque(&self, qd: [f64; 2], friction: bool) -> [f64; 2] {
+        let motor = &self.params.motor;
+        if friction {
+            [motor.friction(qd[0]), motor.friction(qd[1])]
+        } else {
+            [0.0; 2]
+        }
+    }
+
+    /// [`acceleration_at`](Self::acceleration_at) with the friction torques `fr` (N·m, from
+    /// [`Self::friction_torque`]) already evaluated. The simulator evaluates them before the
+    /// geometry: their libm calls (`tanh`) then find no geometry and no body Jacobians in
+    /// registers to save.
+    #[inline(always)]
+    pub(crate) fn acceleration_with_friction(
+        &self,
+        s: &PlantState,
+        g: &Geometry,
+        tau: [f64; 2],
+        f_env: [f64; 2],
+        fr: [f64; 2],
+    ) -> [f64; 2] {
         let b = self.body_jacobians(g);
         let m = self.mass_matrix_from(g, &b);
         let h = self.bias_from(s, g, &b);
         let tg = self.gravity_from(g, &b);
         let mut rhs = [0.0; 2];
         for i in 0..2 {
-            let fr = if friction {
-                self.params.motor.friction(s.qd[i])
-            } else {
-                0.0
-            };
             let text = g.jac[0][i] * f_env[0] + g.jac[1][i] * f_env[1];
-            rhs[i] = tau[i] - h[i] - fr + text + tg[i];
+            rhs[i] = tau[i] - h[i] - fr[i] + text + tg[i];
         }
         solve2(m, rhs)
     }

@@ -607,20 +607,29 @@ impl PlantSim {
     /// 1 s of Exp-1).
     #[inline(always)]
     fn deriv(&self, t: f64, s: &PlantState, tau: [f64; 2]) -> Result<[f64; 4], PlantFault> {
+        // The friction first, so that nothing of the geometry is live across its `tanh` calls.
+        let fr = self.plant.friction_torque(s.qd, self.friction);
         // A match, not `map_err(..)?`: the geometry is used where it lies, not moved into a
         // second `Result`.
         match self.plant.geometry(s.q) {
-            Ok(g) => Ok(self.deriv_at(t, s, &g, tau)),
+            Ok(g) => Ok(self.deriv_at(t, s, &g, tau, fr)),
             Err(_) => Err(PlantFault),
         }
     }
 
     #[inline(always)]
-    fn deriv_at(&self, t: f64, s: &PlantState, g: &Geometry, tau: [f64; 2]) -> [f64; 4] {
+    fn deriv_at(
+        &self,
+        t: f64,
+        s: &PlantState,
+        g: &Geometry,
+        tau: [f64; 2],
+        fr: [f64; 2],
+    ) -> [f64; 4] {
         let c = self.contact_at(t, g.p, task_velocity(g, s.qd));
         let qdd = self
             .plant
-            .acceleration_at(s, g, tau, [-c.f_e[0], -c.f_e[1]], self.friction);
+            .acceleration_with_friction(s, g, tau, [-c.f_e[0], -c.f_e[1]], fr);
         [s.qd[0], s.qd[1], qdd[0], qdd[1]]
     }
 
@@ -644,7 +653,8 @@ impl PlantSim {
             // `geometry_at` would, without copying it out).
             let k1 = match &self.sensed {
                 Some(c) if n == 0 && c.key == geometry_key(&self.plant, s.q) => {
-                    self.deriv_at(t0, &s, &c.geometry, tau)
+                    let fr = self.plant.friction_torque(s.qd, self.friction);
+                    self.deriv_at(t0, &s, &c.geometry, tau, fr)
                 }
                 _ => self.deriv(t0, &s, tau)?,
             };
