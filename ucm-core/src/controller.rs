@@ -10,7 +10,9 @@ use crate::linalg::{
     cholesky_in_place, cholesky_solve_in_place, copy, first_non_finite, mat_tr_vec_impl,
     mat_vec_impl,
 };
-use crate::params::{Discretization, ForceSource, TaskAlpha, UmcParams, VelocitySource};
+use crate::params::{
+    Discretization, ForceSource, StiffnessScheduling, TaskAlpha, UmcParams, VelocitySource,
+};
 use crate::plugin::{Kinematics, KinematicsDims, NominalInertia, TorqueModel};
 use crate::stages::{self, InertiaFactor};
 
@@ -266,6 +268,8 @@ struct StateCore<K: Kinematics, I: NominalInertia, M: TorqueModel> {
     jj: DMatrix<f64>,
     /// Pole of the velocity estimator's filter.
     a_vel: f64,
+    /// The stiffness schedule's poles for `coeff_dt` (see [`StiffnessPoles`]).
+    stiffness_poles: StiffnessPoles,
     /// The axis modes of the last good tick ([`UmcParams::rfob_exogenous_acceleration`]).
     mode_prev: Vec<AxisMode>,
     /// `α^q = Jᵀ diag(α^x) J + λ²I`, factored ([`TaskAlpha::PaperLiteral`]; n × n).
@@ -275,6 +279,32 @@ struct StateCore<K: Kinematics, I: NominalInertia, M: TorqueModel> {
     free_time: f64,
     /// Counts to `hold` between two snapshots of `ĉ` (see `c_snap` of [`StateVecs`]).
     snap_time: f64,
+}
+
+/// The poles of the stiffness schedule's filters for one period `Δt` (dimensionless):
+/// `exp(−ω Δt)` of [`StiffnessScheduling`]'s `estimate_bandwidth` (`ae`), `damping_highpass`
+/// (`ah`), `damping_velocity_bandwidth` (`av`, 0 without it) and `release_bandwidth` (`ar`).
+/// Computed with the other filter coefficients when the period changes, not every tick.
+#[derive(Clone, Copy, Debug, Default)]
+struct StiffnessPoles {
+    ae: f64,
+    ah: f64,
+    av: f64,
+    ar: f64,
+}
+
+impl StiffnessPoles {
+    fn new(sp: &StiffnessScheduling, dt: f64) -> Self {
+        Self {
+            ae: libm::exp(-sp.estimate_bandwidth * dt),
+            ah: libm::exp(-sp.damping_highpass * dt),
+            av: match sp.damping_velocity_bandwidth {
+                Some(w) if w.is_finite() => libm::exp(-w * dt),
+                _ => 0.0,
+            },
+            ar: libm::exp(-sp.release_bandwidth * dt),
+        }
+    }
 }
 
 /// The lengths of a [`UmcState`]'s vectors: `n` joints, `m` task axes, `sig` entries of the
@@ -709,6 +739,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 mm: DMatrix::zeros(m, m),
                 jj: DMatrix::zeros(m, m),
                 a_vel: 0.0,
+                stiffness_poles: StiffnessPoles::default(),
                 mode_prev: vec![AxisMode::Position; m],
                 alpha_q: DMatrix::zeros(n, n),
                 free_time: 0.0,
@@ -1170,6 +1201,9 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             // The estimator's own pole is always the exact one (VelocityEstimator).
             st.a_vel = libm::exp(-bandwidth * dt);
         }
+        if p.stiffness.enabled {
+            st.stiffness_poles = StiffnessPoles::new(&p.stiffness, dt);
+        }
         let lit = p.task_alpha == TaskAlpha::PaperLiteral;
         let alpha_sat_lit = literal_alpha_sat(p);
         for i in 0..v.a_sigma_free.len() {
@@ -1525,13 +1559,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
     ) {
         let p = &self.params;
         let sp = &p.stiffness;
-        let ae = libm::exp(-sp.estimate_bandwidth * dt);
-        let ah = libm::exp(-sp.damping_highpass * dt);
-        // The damping velocity: J (q_k − q_{k−1}) / Δt, low-passed (or the velocity input).
-        let av = match sp.damping_velocity_bandwidth {
-            Some(w) if w.is_finite() => libm::exp(-w * dt),
-            _ => 0.0,
-        };
+        let StiffnessPoles { ae, ah, av, ar } = st.stiffness_poles;
         for i in 0..self.dims.task {
             let xd_d = match sp.damping_velocity_bandwidth {
                 Some(_) if advance => {
@@ -1570,7 +1598,6 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 }
             } else if advance && out.mode[i].is_force() && sp.release_bandwidth > 0.0 {
                 // Contact lost in force mode: back towards K_en.
-                let ar = libm::exp(-sp.release_bandwidth * dt);
                 v.k_hat[i] = k_en + ar * (v.k_hat[i] - k_en);
             }
             let hp = xd_d - v.xd_lp[i];
