@@ -2012,4 +2012,103 @@ mod tests {
             }
         }
     }
+
+    /// The coefficients kept for the last period (the observers' and filters' poles, the
+    /// stiffness schedule's) are the ones a fresh computation gives: a controller that sees a
+    /// jittering period ticks bit for bit like one forced to recompute them every tick.
+    #[test]
+    fn kept_coefficients_follow_the_period() {
+        for (n, rfob) in [(2, false), (2, true), (4, false)] {
+            let mut p = UmcParams::new(n, n);
+            p.stiffness.enabled = true;
+            p.stiffness.nominal = vec![5000.0; n];
+            p.stiffness.release_bandwidth = 20.0;
+            p.stiffness.damping_velocity_bandwidth = Some(300.0);
+            p.velocity_source = VelocitySource::FilteredDifference { bandwidth: 400.0 };
+            if rfob {
+                p.force_source = ForceSource::ReactionObserver { bandwidth: 300.0 };
+            }
+            let umc = Umc::new(
+                JointSpace { dof: n },
+                ConstantInertia::diagonal(&vec![0.5; n]),
+                p,
+            )
+            .unwrap();
+            let (mut kept, mut fresh) = (umc.new_state(), umc.new_state());
+            let (mut out_kept, mut out_fresh) = (umc.new_output(), umc.new_output());
+            let periods = [200e-6, 200e-6, 300e-6, 100e-6, 200e-6, 250e-6];
+            let mut force_ticks = 0;
+            for k in 0..600 {
+                let t = k as f64 * 2e-4;
+                let q: Vec<f64> = (0..n)
+                    .map(|i| 0.01 * (t * (3.0 + i as f64)).sin())
+                    .collect();
+                let qd: Vec<f64> = (0..n)
+                    .map(|i| 0.02 * (t * (5.0 + i as f64)).cos())
+                    .collect();
+                // Pressing harder than the nominal stiffness would explain, then released.
+                let f: Vec<f64> = (0..n)
+                    .map(|i| {
+                        if (k / 150) % 2 == 0 {
+                            3.0 + 200.0 * q[i]
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect();
+                let zero = vec![0.0; n];
+                let input = TickInput {
+                    q: &q,
+                    qd: &qd,
+                    x_ref: &zero,
+                    xd_ref: &zero,
+                    xdd_ref: &zero,
+                    f_pos: &vec![2.0; n],
+                    f_neg: &vec![-2.0; n],
+                    force: (!rfob).then_some(&f[..]),
+                    dt: periods[k % periods.len()],
+                };
+                fresh.core.coeff_dt = f64::NAN;
+                let a = umc.step(&mut kept, &input, &mut out_kept);
+                let b = umc.step(&mut fresh, &input, &mut out_fresh);
+                assert_eq!(a, b, "tick {k}");
+                let bits = |o: &TickOutput| {
+                    let mut v: Vec<u64> = Vec::new();
+                    for x in [
+                        &o.torque,
+                        &o.xd,
+                        &o.alpha,
+                        &o.sigma_q,
+                        &o.t_dis_hat,
+                        &o.force,
+                    ] {
+                        v.extend(x.iter().map(|x| x.to_bits()));
+                    }
+                    v
+                };
+                assert_eq!(
+                    bits(&out_kept),
+                    bits(&out_fresh),
+                    "n {n}, rfob {rfob}, tick {k}"
+                );
+                let (sp, dt) = (&umc.params().stiffness, input.dt);
+                let sp_kept = kept.core.stiffness_poles;
+                assert_eq!(
+                    sp_kept.ae,
+                    libm::exp(-sp.estimate_bandwidth * dt),
+                    "tick {k}"
+                );
+                assert_eq!(sp_kept.ah, libm::exp(-sp.damping_highpass * dt), "tick {k}");
+                assert_eq!(sp_kept.av, libm::exp(-300.0 * dt), "tick {k}");
+                assert_eq!(
+                    sp_kept.ar,
+                    libm::exp(-sp.release_bandwidth * dt),
+                    "tick {k}"
+                );
+                force_ticks += usize::from(out_kept.mode.iter().any(|m| m.is_force()));
+            }
+            // The schedule's pressing and releasing branches were both reached.
+            assert!(force_ticks > 50 && force_ticks < 550, "{force_ticks}");
+        }
+    }
 }

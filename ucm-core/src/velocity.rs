@@ -11,6 +11,10 @@ use alloc::vec::Vec;
 #[derive(Clone, Debug)]
 pub struct VelocityEstimator {
     bandwidth: f64,
+    /// The period `pole` was computed for (s; NaN before the first).
+    pole_dt: f64,
+    /// `exp(−ω Δt)` for `pole_dt`.
+    pole: f64,
     prev: Vec<f64>,
     v: Vec<f64>,
     started: bool,
@@ -22,6 +26,8 @@ impl VelocityEstimator {
     pub fn new(n: usize, bandwidth: f64) -> Self {
         Self {
             bandwidth,
+            pole_dt: f64::NAN,
+            pole: 0.0,
             prev: vec![0.0; n],
             v: vec![0.0; n],
             started: false,
@@ -43,11 +49,16 @@ impl VelocityEstimator {
             self.started = true;
             return &self.v;
         }
-        let a = if self.bandwidth > 0.0 && self.bandwidth.is_finite() {
-            libm::exp(-self.bandwidth * dt)
-        } else {
-            0.0
-        };
+        // The pole is kept for the last period (a new one only when `dt` changes).
+        if dt != self.pole_dt {
+            self.pole_dt = dt;
+            self.pole = if self.bandwidth > 0.0 && self.bandwidth.is_finite() {
+                libm::exp(-self.bandwidth * dt)
+            } else {
+                0.0
+            };
+        }
+        let a = self.pole;
         for ((v, p), &x) in self.v.iter_mut().zip(self.prev.iter_mut()).zip(q) {
             let raw = (x - *p) / dt;
             *v = a * *v + (1.0 - a) * raw;
@@ -74,5 +85,22 @@ mod tests {
             est.update(&[0.3 * k as f64 * dt], dt);
         }
         assert!((est.velocity()[0] - 0.3).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_new_period_gets_its_own_pole() {
+        // The same samples at a changing period: the kept pole must follow `dt`.
+        let (w, q) = (200.0, [0.0, 1e-3, 3e-3, 4e-3]);
+        let dts = [1e-3, 1e-3, 2e-3, 1e-3];
+        let mut est = VelocityEstimator::new(1, w);
+        let mut v = 0.0;
+        for k in 0..q.len() {
+            est.update(&[q[k]], dts[k]);
+            if k > 0 {
+                let a = libm::exp(-w * dts[k]);
+                v = a * v + (1.0 - a) * (q[k] - q[k - 1]) / dts[k];
+            }
+            assert_eq!(est.velocity()[0].to_bits(), f64::to_bits(v), "sample {k}");
+        }
     }
 }
