@@ -281,6 +281,19 @@ struct StateCore<K: Kinematics, I: NominalInertia, M: TorqueModel> {
     snap_time: f64,
 }
 
+/// The error of a Jacobian that a [`Kinematics`] provider resized (kept out of the tick's
+/// code).
+#[cold]
+#[inline(never)]
+fn jacobian_shape(jac: &DMatrix<f64>, task: usize, dof: usize) -> TickError {
+    TickError::JacobianShape {
+        rows: jac.nrows(),
+        cols: jac.ncols(),
+        task,
+        dof,
+    }
+}
+
 /// The poles of the stiffness schedule's filters for one period `Δt` (dimensionless):
 /// `exp(−ω Δt)` of [`StiffnessScheduling`]'s `estimate_bandwidth` (`ae`), `damping_highpass`
 /// (`ah`), `damping_velocity_bandwidth` (`av`, 0 without it) and `release_bandwidth` (`ar`).
@@ -634,6 +647,13 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         } else {
             let mut scratch = inertia.new_scratch();
             inertia.inertia(&mut scratch, &q0, &mut a_n);
+        }
+        if a_n.shape() != (n, n) {
+            return Err(ParamError::InertiaShape {
+                rows: a_n.nrows(),
+                cols: a_n.ncols(),
+                dof: n,
+            });
         }
         let mut a_chol = a_n.clone();
         let symmetric = (0..n).all(|i| {
@@ -1152,11 +1172,15 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 .model
                 .model_torque(&mut st.model_scratch, q, v.tmp_n2, v.model_buf);
         let a_n = st.inertia.matrix();
+        // A plug-in may have resized `A_n` (then no damping term: `factor` failed on it).
+        let a_ok = a_n.shape() == (n, n);
         for i in 0..n {
             let mut t = 0.0;
             for j in 0..n {
                 let qd_j = qd.get(j).copied().filter(|x| x.is_finite()).unwrap_or(0.0);
-                t -= a_n[(i, j)] * self.params.safe_damping * qd_j;
+                if a_ok {
+                    t -= a_n[(i, j)] * self.params.safe_damping * qd_j;
+                }
             }
             let hold = if modelled {
                 v.model_buf[i]
@@ -1244,6 +1268,9 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         self.kin
             .forward(&mut st.kin_scratch, q, out.x, &mut st.jac)
             .map_err(TickError::Kinematics)?;
+        if st.jac.shape() != (m, n) {
+            return Err(jacobian_shape(&st.jac, m, n));
+        }
         self.kin.task_error(out.x, input.x_ref, &mut out.e[..m]);
         // stages::task_velocity
         mat_vec_impl(st.jac.as_slice(), m, n, qd, &mut out.xd[..m]);

@@ -95,6 +95,17 @@ pub enum ParamError {
     /// ([`crate::Kinematics::inertia_after_forward`] returned `false`).
     #[error("the nominal inertia is to come from the kinematics, which has none")]
     InertiaUnavailable,
+    /// The nominal inertia provider resized the `n × n` matrix it was handed
+    /// ([`crate::NominalInertia::inertia`], [`crate::Kinematics::inertia_after_forward`]).
+    #[error("the nominal inertia provider returned a {rows} × {cols} matrix for {dof} joints")]
+    InertiaShape {
+        /// Rows of the returned matrix.
+        rows: usize,
+        /// Its columns.
+        cols: usize,
+        /// Number of joints `n`.
+        dof: usize,
+    },
     /// A parameter lies outside its documented range (finite and of the right sign, but too
     /// large or too small).
     #[error("parameter `{field}`[{index}] = {value} is outside its documented range")]
@@ -208,9 +219,23 @@ pub enum TickError {
     /// The kinematics could not be evaluated.
     #[error("kinematics: {0}")]
     Kinematics(KinematicsFault),
-    /// The nominal inertia at this configuration is not positive definite.
+    /// The nominal inertia at this configuration is not positive definite (or its provider
+    /// resized the `n × n` matrix it was handed).
     #[error("nominal inertia is not positive definite at this configuration")]
     Inertia,
+    /// The kinematics provider resized the `m × n` Jacobian it was handed
+    /// ([`crate::Kinematics::forward`]).
+    #[error("the kinematics returned a {rows} × {cols} Jacobian, expected {task} × {dof}")]
+    JacobianShape {
+        /// Rows of the returned Jacobian.
+        rows: usize,
+        /// Its columns.
+        cols: usize,
+        /// Task dimension `m`.
+        task: usize,
+        /// Number of joints `n`.
+        dof: usize,
+    },
     /// The computation produced a non-finite number (inputs far outside physical ranges);
     /// the observers were reset.
     #[error("numerical overflow in the tick; observers reset")]

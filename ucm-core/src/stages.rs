@@ -22,7 +22,7 @@ use nalgebra::DMatrix;
 use crate::controller::{AxisMode, TickOutput};
 use crate::linalg::{
     cholesky_backward_impl, cholesky_forward_impl, cholesky_impl, cholesky_in_place,
-    cholesky_solve_impl, cholesky_solve_in_place, fixed_size2, gram_lower, gram_lower_impl,
+    cholesky_solve_impl, cholesky_solve_in_place, copy, fixed_size2, gram_lower, gram_lower_impl,
     gram_tr_lower_impl, is_diagonal, mat_tr_vec, mat_vec, mat_vec_impl,
 };
 use crate::params::{ConvergenceLaw, UmcParams};
@@ -490,10 +490,17 @@ impl InertiaFactor {
     }
 
     /// Factors $A_n$. Returns `false` (and the factor is unusable) if it is not positive
-    /// definite or not finite.
+    /// definite or not finite, or if it is no longer `n × n` (a plug-in that resized the
+    /// matrix it was handed).
     #[inline]
     pub fn factor(&mut self) -> bool {
-        self.chol.copy_from(&self.a_n);
+        if self.a_n.shape() != self.chol.shape() {
+            self.factored = false;
+            return false;
+        }
+        // One slice copy: nalgebra's `copy_from` walks the entries by index (≈ 500
+        // instructions of the Panda's 7 × 7 per tick).
+        copy(self.chol.as_mut_slice(), self.a_n.as_slice());
         self.factored = cholesky_in_place(&mut self.chol);
         if self.factored {
             self.diagonal = is_diagonal(&self.a_n);
