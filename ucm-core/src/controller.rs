@@ -10,7 +10,9 @@ use crate::linalg::{
     cholesky_in_place, cholesky_solve_in_place, copy, first_non_finite, mat_tr_vec_impl,
     mat_vec_impl,
 };
-use crate::params::{Discretization, ForceSource, TaskAlpha, UmcParams, VelocitySource};
+use crate::params::{
+    Discretization, ForceSource, StiffnessScheduling, TaskAlpha, UmcParams, VelocitySource,
+};
 use crate::plugin::{Kinematics, KinematicsDims, NominalInertia, TorqueModel};
 use crate::stages::{self, InertiaFactor};
 
@@ -266,6 +268,8 @@ struct StateCore<K: Kinematics, I: NominalInertia, M: TorqueModel> {
     jj: DMatrix<f64>,
     /// Pole of the velocity estimator's filter.
     a_vel: f64,
+    /// The stiffness schedule's poles for `coeff_dt` (see [`StiffnessPoles`]).
+    stiffness_poles: StiffnessPoles,
     /// The axis modes of the last good tick ([`UmcParams::rfob_exogenous_acceleration`]).
     mode_prev: Vec<AxisMode>,
     /// `α^q = Jᵀ diag(α^x) J + λ²I`, factored ([`TaskAlpha::PaperLiteral`]; n × n).
@@ -275,6 +279,45 @@ struct StateCore<K: Kinematics, I: NominalInertia, M: TorqueModel> {
     free_time: f64,
     /// Counts to `hold` between two snapshots of `ĉ` (see `c_snap` of [`StateVecs`]).
     snap_time: f64,
+}
+
+/// The error of a Jacobian that a [`Kinematics`] provider resized (kept out of the tick's
+/// code).
+#[cold]
+#[inline(never)]
+fn jacobian_shape(jac: &DMatrix<f64>, task: usize, dof: usize) -> TickError {
+    TickError::JacobianShape {
+        rows: jac.nrows(),
+        cols: jac.ncols(),
+        task,
+        dof,
+    }
+}
+
+/// The poles of the stiffness schedule's filters for one period `Δt` (dimensionless):
+/// `exp(−ω Δt)` of [`StiffnessScheduling`]'s `estimate_bandwidth` (`ae`), `damping_highpass`
+/// (`ah`), `damping_velocity_bandwidth` (`av`, 0 without it) and `release_bandwidth` (`ar`).
+/// Computed with the other filter coefficients when the period changes, not every tick.
+#[derive(Clone, Copy, Debug, Default)]
+struct StiffnessPoles {
+    ae: f64,
+    ah: f64,
+    av: f64,
+    ar: f64,
+}
+
+impl StiffnessPoles {
+    fn new(sp: &StiffnessScheduling, dt: f64) -> Self {
+        Self {
+            ae: libm::exp(-sp.estimate_bandwidth * dt),
+            ah: libm::exp(-sp.damping_highpass * dt),
+            av: match sp.damping_velocity_bandwidth {
+                Some(w) if w.is_finite() => libm::exp(-w * dt),
+                _ => 0.0,
+            },
+            ar: libm::exp(-sp.release_bandwidth * dt),
+        }
+    }
 }
 
 /// The lengths of a [`UmcState`]'s vectors: `n` joints, `m` task axes, `sig` entries of the
@@ -605,6 +648,13 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             let mut scratch = inertia.new_scratch();
             inertia.inertia(&mut scratch, &q0, &mut a_n);
         }
+        if a_n.shape() != (n, n) {
+            return Err(ParamError::InertiaShape {
+                rows: a_n.nrows(),
+                cols: a_n.ncols(),
+                dof: n,
+            });
+        }
         let mut a_chol = a_n.clone();
         let symmetric = (0..n).all(|i| {
             (0..n).all(|j| {
@@ -709,6 +759,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 mm: DMatrix::zeros(m, m),
                 jj: DMatrix::zeros(m, m),
                 a_vel: 0.0,
+                stiffness_poles: StiffnessPoles::default(),
                 mode_prev: vec![AxisMode::Position; m],
                 alpha_q: DMatrix::zeros(n, n),
                 free_time: 0.0,
@@ -1121,11 +1172,15 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 .model
                 .model_torque(&mut st.model_scratch, q, v.tmp_n2, v.model_buf);
         let a_n = st.inertia.matrix();
+        // A plug-in may have resized `A_n` (then no damping term: `factor` failed on it).
+        let a_ok = a_n.shape() == (n, n);
         for i in 0..n {
             let mut t = 0.0;
             for j in 0..n {
                 let qd_j = qd.get(j).copied().filter(|x| x.is_finite()).unwrap_or(0.0);
-                t -= a_n[(i, j)] * self.params.safe_damping * qd_j;
+                if a_ok {
+                    t -= a_n[(i, j)] * self.params.safe_damping * qd_j;
+                }
             }
             let hold = if modelled {
                 v.model_buf[i]
@@ -1170,6 +1225,9 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             // The estimator's own pole is always the exact one (VelocityEstimator).
             st.a_vel = libm::exp(-bandwidth * dt);
         }
+        if p.stiffness.enabled {
+            st.stiffness_poles = StiffnessPoles::new(&p.stiffness, dt);
+        }
         let lit = p.task_alpha == TaskAlpha::PaperLiteral;
         let alpha_sat_lit = literal_alpha_sat(p);
         for i in 0..v.a_sigma_free.len() {
@@ -1210,6 +1268,9 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         self.kin
             .forward(&mut st.kin_scratch, q, out.x, &mut st.jac)
             .map_err(TickError::Kinematics)?;
+        if st.jac.shape() != (m, n) {
+            return Err(jacobian_shape(&st.jac, m, n));
+        }
         self.kin.task_error(out.x, input.x_ref, &mut out.e[..m]);
         // stages::task_velocity
         mat_vec_impl(st.jac.as_slice(), m, n, qd, &mut out.xd[..m]);
@@ -1525,13 +1586,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
     ) {
         let p = &self.params;
         let sp = &p.stiffness;
-        let ae = libm::exp(-sp.estimate_bandwidth * dt);
-        let ah = libm::exp(-sp.damping_highpass * dt);
-        // The damping velocity: J (q_k − q_{k−1}) / Δt, low-passed (or the velocity input).
-        let av = match sp.damping_velocity_bandwidth {
-            Some(w) if w.is_finite() => libm::exp(-w * dt),
-            _ => 0.0,
-        };
+        let StiffnessPoles { ae, ah, av, ar } = st.stiffness_poles;
         for i in 0..self.dims.task {
             let xd_d = match sp.damping_velocity_bandwidth {
                 Some(_) if advance => {
@@ -1570,7 +1625,6 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 }
             } else if advance && out.mode[i].is_force() && sp.release_bandwidth > 0.0 {
                 // Contact lost in force mode: back towards K_en.
-                let ar = libm::exp(-sp.release_bandwidth * dt);
                 v.k_hat[i] = k_en + ar * (v.k_hat[i] - k_en);
             }
             let hp = xd_d - v.xd_lp[i];
@@ -1983,6 +2037,105 @@ mod tests {
                 // that are valid where they are (q, q̇, the references, the force).
                 assert!(accepted > 1, "n = {n}");
             }
+        }
+    }
+
+    /// The coefficients kept for the last period (the observers' and filters' poles, the
+    /// stiffness schedule's) are the ones a fresh computation gives: a controller that sees a
+    /// jittering period ticks bit for bit like one forced to recompute them every tick.
+    #[test]
+    fn kept_coefficients_follow_the_period() {
+        for (n, rfob) in [(2, false), (2, true), (4, false)] {
+            let mut p = UmcParams::new(n, n);
+            p.stiffness.enabled = true;
+            p.stiffness.nominal = vec![5000.0; n];
+            p.stiffness.release_bandwidth = 20.0;
+            p.stiffness.damping_velocity_bandwidth = Some(300.0);
+            p.velocity_source = VelocitySource::FilteredDifference { bandwidth: 400.0 };
+            if rfob {
+                p.force_source = ForceSource::ReactionObserver { bandwidth: 300.0 };
+            }
+            let umc = Umc::new(
+                JointSpace { dof: n },
+                ConstantInertia::diagonal(&vec![0.5; n]),
+                p,
+            )
+            .unwrap();
+            let (mut kept, mut fresh) = (umc.new_state(), umc.new_state());
+            let (mut out_kept, mut out_fresh) = (umc.new_output(), umc.new_output());
+            let periods = [200e-6, 200e-6, 300e-6, 100e-6, 200e-6, 250e-6];
+            let mut force_ticks = 0;
+            for k in 0..600 {
+                let t = k as f64 * 2e-4;
+                let q: Vec<f64> = (0..n)
+                    .map(|i| 0.01 * (t * (3.0 + i as f64)).sin())
+                    .collect();
+                let qd: Vec<f64> = (0..n)
+                    .map(|i| 0.02 * (t * (5.0 + i as f64)).cos())
+                    .collect();
+                // Pressing harder than the nominal stiffness would explain, then released.
+                let f: Vec<f64> = (0..n)
+                    .map(|i| {
+                        if (k / 150) % 2 == 0 {
+                            3.0 + 200.0 * q[i]
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect();
+                let zero = vec![0.0; n];
+                let input = TickInput {
+                    q: &q,
+                    qd: &qd,
+                    x_ref: &zero,
+                    xd_ref: &zero,
+                    xdd_ref: &zero,
+                    f_pos: &vec![2.0; n],
+                    f_neg: &vec![-2.0; n],
+                    force: (!rfob).then_some(&f[..]),
+                    dt: periods[k % periods.len()],
+                };
+                fresh.core.coeff_dt = f64::NAN;
+                let a = umc.step(&mut kept, &input, &mut out_kept);
+                let b = umc.step(&mut fresh, &input, &mut out_fresh);
+                assert_eq!(a, b, "tick {k}");
+                let bits = |o: &TickOutput| {
+                    let mut v: Vec<u64> = Vec::new();
+                    for x in [
+                        &o.torque,
+                        &o.xd,
+                        &o.alpha,
+                        &o.sigma_q,
+                        &o.t_dis_hat,
+                        &o.force,
+                    ] {
+                        v.extend(x.iter().map(|x| x.to_bits()));
+                    }
+                    v
+                };
+                assert_eq!(
+                    bits(&out_kept),
+                    bits(&out_fresh),
+                    "n {n}, rfob {rfob}, tick {k}"
+                );
+                let (sp, dt) = (&umc.params().stiffness, input.dt);
+                let sp_kept = kept.core.stiffness_poles;
+                assert_eq!(
+                    sp_kept.ae,
+                    libm::exp(-sp.estimate_bandwidth * dt),
+                    "tick {k}"
+                );
+                assert_eq!(sp_kept.ah, libm::exp(-sp.damping_highpass * dt), "tick {k}");
+                assert_eq!(sp_kept.av, libm::exp(-300.0 * dt), "tick {k}");
+                assert_eq!(
+                    sp_kept.ar,
+                    libm::exp(-sp.release_bandwidth * dt),
+                    "tick {k}"
+                );
+                force_ticks += usize::from(out_kept.mode.iter().any(|m| m.is_force()));
+            }
+            // The schedule's pressing and releasing branches were both reached.
+            assert!(force_ticks > 50 && force_ticks < 550, "{force_ticks}");
         }
     }
 }
