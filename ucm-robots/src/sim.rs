@@ -901,7 +901,6 @@ where
     let cap = cfg.ticks / cfg.record_every.max(1) + 1;
     rec.time.reserve(cap);
     let mut cols: Vec<Vec<f64>> = names.iter().map(|_| Vec::with_capacity(cap)).collect();
-    let mut row = vec![0.0; names.len()];
 
     let mut jitter_rng = Pcg32::new(cfg.seed, 0x7177E5);
     let mut drop_rng = Pcg32::new(cfg.seed, 0xD409);
@@ -973,10 +972,12 @@ where
 
         if k % cfg.record_every == 0 {
             rec.time.push(t);
-            let mut j = 0;
+            // Straight into the columns, in their order (no row buffer to copy from).
+            let mut next = cols.iter_mut();
             let mut put = |v: f64| {
-                row[j] = v;
-                j += 1;
+                if let Some(column) = next.next() {
+                    column.push(v);
+                }
             };
             for a in 0..na {
                 put(c.p[a]);
@@ -1001,9 +1002,6 @@ where
             put(if c.touching { 1.0 } else { 0.0 });
             put(c.depth);
             put(if info.fault { 1.0 } else { 0.0 });
-            for (column, &v) in cols.iter_mut().zip(&row) {
-                column.push(v);
-            }
         }
 
         let dt_k = if cfg.jitter > 0.0 {
