@@ -111,11 +111,19 @@ impl Delay {
 
     /// Pushes `x` and writes the sample of `ticks` periods ago into `out` (the oldest available
     /// until the line is full).
+    #[inline]
     pub fn apply(&mut self, x: &[f64], out: &mut [f64]) {
         if self.ticks == 0 {
             out.copy_from_slice(x);
-            return;
+        } else {
+            self.shift(x, out);
         }
+    }
+
+    /// [`apply`](Self::apply) through the delay line (`ticks > 0`), out of line so that the
+    /// pass-through inlines into its callers.
+    #[inline(never)]
+    fn shift(&mut self, x: &[f64], out: &mut [f64]) {
         let mut slot = if self.buf.len() > self.ticks {
             self.buf.pop_front().unwrap_or_default()
         } else {
