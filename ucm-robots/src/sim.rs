@@ -286,10 +286,10 @@ impl NominalInertia for ModelInertia {
     }
 
     fn inertia(&self, last: &mut [[f64; 2]; 2], q: &[f64], a_n: &mut DMatrix<f64>) {
-        // `mass_matrix` in its two steps: the geometry taken straight from its `Result`, not
-        // moved through a second one.
-        if let Ok(g) = self.plant.geometry([q[0], q[1]]) {
-            let m = self.plant.mass_matrix_at(&g);
+        // `mass_matrix` in its two steps: the geometry read in place in its `Result`, not
+        // moved out of it or through a second one.
+        if let Ok(g) = &self.plant.geometry([q[0], q[1]]) {
+            let m = self.plant.mass_matrix_at(g);
             for r in 0..2 {
                 for c in 0..2 {
                     last[r][c] = self.scale * m[r][c];
