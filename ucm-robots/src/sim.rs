@@ -826,7 +826,8 @@ pub struct LoopConfig {
     pub drop_rate: f64,
     /// Seed of the jitter and drop streams.
     pub seed: u64,
-    /// Record every n-th tick (≥ 1).
+    /// Record every n-th tick (≥ 1). [`run_loop`] reads 0 as 1; the scenario and arm front
+    /// ends refuse 0 with a typed error before they get here.
     pub record_every: usize,
     /// Where the force fed to the controller comes from (when it wants one).
     pub force_feed: ForceFeed,
@@ -919,7 +920,8 @@ where
     names.push(col::CONTACT.into());
     names.push(col::DEPTH.into());
     names.push(col::FAULT.into());
-    let cap = cfg.ticks / cfg.record_every.max(1) + 1;
+    let record_every = cfg.record_every.max(1);
+    let cap = cfg.ticks / record_every + 1;
     rec.time.reserve(cap);
     let mut cols: Vec<Vec<f64>> = names.iter().map(|_| Vec::with_capacity(cap)).collect();
 
@@ -991,7 +993,7 @@ where
             }
         }
 
-        if k % cfg.record_every == 0 {
+        if k % record_every == 0 {
             rec.time.push(t);
             // Straight into the columns, in their order (no row buffer to copy from).
             let mut next = cols.iter_mut();
