@@ -289,25 +289,27 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Supervisor<K, I, M> {
             state.remember(out);
             return Err(Fault::Tick(e));
         }
-        for i in 0..m {
-            let f = out.force[i];
+        // The first fault in axis order, as zipped slices (no bounds checks); the latch after
+        // the loop, which needs the whole state.
+        let mut fault = None;
+        let axes = out.force.iter().zip(&out.xd).zip(&out.mode);
+        for (i, (((&f, &v), mode), over)) in axes.zip(&mut state.over_time).enumerate().take(m) {
             if f.abs() > self.limits.contact_force_fault {
-                state.over_time[i] += dt;
-                if state.over_time[i] >= self.limits.contact_force_fault_time {
-                    return self.latch(
-                        state,
-                        Fault::ContactForce { axis: i, force: f },
-                        input,
-                        out,
-                    );
+                *over += dt;
+                if *over >= self.limits.contact_force_fault_time {
+                    fault = Some(Fault::ContactForce { axis: i, force: f });
+                    break;
                 }
             } else {
-                state.over_time[i] = 0.0;
+                *over = 0.0;
             }
-            let v = out.xd[i];
-            if !out.mode[i].is_force() && v.abs() > self.limits.free_speed_fault {
-                return self.latch(state, Fault::Speed { axis: i, speed: v }, input, out);
+            if !mode.is_force() && v.abs() > self.limits.free_speed_fault {
+                fault = Some(Fault::Speed { axis: i, speed: v });
+                break;
             }
+        }
+        if let Some(f) = fault {
+            return self.latch(state, f, input, out);
         }
         state.remember(out);
         Ok(())
