@@ -235,8 +235,12 @@ impl<'a> ParamVecs<'a> {
 /// sized once; a state belongs to the controller that made it
 /// ([`TickError::StateBuffers`] otherwise).
 pub struct UmcState<K: Kinematics, I: NominalInertia, M: TorqueModel> {
-    /// Everything but the `f64` vectors.
+    /// Everything but the `f64` vectors and the Jacobian.
     core: StateCore<K, I, M>,
+    /// `J(q)` of the last forward pass (`task × dof`), next to `core` and not in it: the tick
+    /// borrows it as one slice of checked length beside the mutable `core`, so that its
+    /// uses read no `DMatrix` header and check no length.
+    jac: DMatrix<f64>,
     /// The `f64` vectors, one allocation of [`Layout::len`] entries cut by
     /// [`StateVecs::split`].
     arena: Vec<f64>,
@@ -257,7 +261,6 @@ struct StateCore<K: Kinematics, I: NominalInertia, M: TorqueModel> {
     /// Period the filter coefficients were computed for.
     coeff_dt: f64,
     a_rfob: f64,
-    jac: DMatrix<f64>,
     inertia: InertiaFactor,
     /// `W` of [`stages::consistent_inverse_factored`] (n × m): `A_n⁻¹ Jᵀ` for a diagonal
     /// `A_n`, `L⁻¹ Jᵀ` with the Cholesky factor `L` otherwise.
@@ -753,7 +756,6 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 has_model: false,
                 coeff_dt: f64::NAN,
                 a_rfob: 0.0,
-                jac: DMatrix::zeros(m, n),
                 inertia,
                 y: DMatrix::zeros(n, m),
                 mm: DMatrix::zeros(m, m),
@@ -765,6 +767,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 free_time: 0.0,
                 snap_time: 0.0,
             },
+            jac: DMatrix::zeros(m, n),
             arena,
         }
     }
@@ -878,7 +881,11 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         if state.core.coeff_dt != inp.dt {
             self.update_coefficients(state, inp.dt);
         }
-        let UmcState { core: st, arena } = &mut *state;
+        let UmcState {
+            core: st,
+            jac,
+            arena,
+        } = &mut *state;
         let Some(mut v) = StateVecs::split(&mut arena[..], self.layout(n, m)) else {
             o.torque.fill(0.0);
             return Err(TickError::StateBuffers);
@@ -889,7 +896,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         v.sigma_hold.copy_from_slice(v.sigma_dis_hat);
         v.torque_hold.copy_from_slice(v.torque_prev);
         v.c_hat_hold.copy_from_slice(v.c_hat);
-        let r = self.tick(st, &mut v, &inp, &mut o, n, m);
+        let r = self.tick(st, jac, &mut v, &inp, &mut o, n, m);
         // `t · 0` is ±0 for a finite `t`, NaN otherwise (`linalg::first_non_finite`).
         let mut acc = 0.0;
         for t in &o.torque[..n] {
@@ -1246,9 +1253,11 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
     /// and `m` are `self.dims`' joints and task axes (literals for the shapes of
     /// [`step`](Umc::step)); every buffer is cut to them once.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn tick(
         &self,
         st: &mut StateCore<K, I, M>,
+        jac: &mut DMatrix<f64>,
         v: &mut VecsMut<'_>,
         input: &TickInput<'_>,
         out: &mut OutView<'_>,
@@ -1266,14 +1275,16 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
 
         // Kinematics: x(q), J(q), e = x ⊖ x_ref (26), ẋ = J q̇.
         self.kin
-            .forward(&mut st.kin_scratch, q, out.x, &mut st.jac)
+            .forward(&mut st.kin_scratch, q, out.x, jac)
             .map_err(TickError::Kinematics)?;
-        if st.jac.shape() != (m, n) {
-            return Err(jacobian_shape(&st.jac, m, n));
-        }
+        // From here on `J` is this slice (column-major, `m × n`), its length tested once.
+        let jac = match exact_ref(jac.as_slice(), m * n) {
+            Some(j) if jac.shape() == (m, n) => j,
+            _ => return Err(jacobian_shape(jac, m, n)),
+        };
         self.kin.task_error(out.x, input.x_ref, &mut out.e[..m]);
         // stages::task_velocity
-        mat_vec_impl(st.jac.as_slice(), m, n, qd, &mut out.xd[..m]);
+        mat_vec_impl(jac, m, n, qd, &mut out.xd[..m]);
 
         // Nominal inertia A_n(q), factored (once if it is constant).
         if !(self.inertia.is_constant() && st.inertia.is_factored()) {
@@ -1340,7 +1351,8 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                         };
                     }
                     stages::solve_task(&st.mm, v.tmp_m);
-                    stages::transpose_map(&st.jac, v.tmp_m, v.tmp_n2);
+                    // stages::transpose_map
+                    mat_tr_vec_impl(jac, m, n, v.tmp_m, v.tmp_n2);
                     // What the limits took away, filtered like T_ref.
                     stages::torque_reference(
                         velocity_pole,
@@ -1390,7 +1402,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             None => {
                 self.rfob_friction(st, v, input, out.force, advance, dt);
                 stages::task_force_sized(
-                    st.jac.as_slice(),
+                    jac,
                     &v.t_ext_corr[..n],
                     lambda2,
                     st.jj.as_mut_slice(),
@@ -1425,25 +1437,19 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             m,
         );
         if p.stiffness.enabled && p.task_alpha == TaskAlpha::Consistent {
-            self.stiffness_schedule(st, v, input, advance, dt, out);
+            self.stiffness_schedule(st, jac, v, input, advance, dt, out);
         }
         // stages::transpose_map
-        mat_tr_vec_impl(
-            st.jac.as_slice(),
-            m,
-            n,
-            &out.sigma_x[..m],
-            &mut out.sigma_q[..n],
-        );
+        mat_tr_vec_impl(jac, m, n, &out.sigma_x[..m], &mut out.sigma_q[..n]);
 
         // σ-observer (21) and law (22), then the joint acceleration q̈_des.
         match p.task_alpha {
-            TaskAlpha::PaperLiteral => self.sigma_per_joint(st, v, advance, dt, out)?,
+            TaskAlpha::PaperLiteral => self.sigma_per_joint(st, jac, v, advance, dt, out)?,
             TaskAlpha::Consistent => {
                 self.sigma_per_task_axis(v, &pv, input, advance, dt, out, m);
                 // q̈_des = J# ẍ_des + N q̈_0, J# = A⁻¹Jᵀ(J A⁻¹ Jᵀ + λ²I)⁻¹.
                 stages::consistent_inverse_factored_sized(
-                    st.jac.as_slice(),
+                    jac,
                     &st.inertia,
                     lambda2,
                     st.y.as_mut_slice(),
@@ -1463,7 +1469,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                     None
                 };
                 stages::resolve_factored_sized(
-                    st.jac.as_slice(),
+                    jac,
                     &st.inertia,
                     st.y.as_slice(),
                     st.mm.as_slice(),
@@ -1491,7 +1497,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             n,
         );
 
-        self.remember(st, v, &pv, input, out, n, m);
+        self.remember(st, jac, v, &pv, input, out, n, m);
         Ok(())
     }
 
@@ -1575,9 +1581,11 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
     /// `K̂_e > K_en` the loop gain `α K̂_e / K_en` and the virtual damping
     /// `D_v = D_en (K̂_e / K_en − 1)` on the high-passed velocity in σ.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn stiffness_schedule(
         &self,
         st: &mut StateCore<K, I, M>,
+        jac: &[f64],
         v: &mut VecsMut<'_>,
         input: &TickInput<'_>,
         advance: bool,
@@ -1592,7 +1600,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
                 Some(_) if advance => {
                     let mut dx = 0.0;
                     for j in 0..self.dims.dof {
-                        dx += st.jac[(i, j)] * (input.q[j] - v.q_last[j]);
+                        dx += jac[i + j * self.dims.task] * (input.q[j] - v.q_last[j]);
                     }
                     av * v.xd_diff[i] + (1.0 - av) * dx / dt
                 }
@@ -1646,6 +1654,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
     fn sigma_per_joint(
         &self,
         st: &mut StateCore<K, I, M>,
+        jac: &[f64],
         v: &mut VecsMut<'_>,
         advance: bool,
         dt: f64,
@@ -1659,7 +1668,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
             for c in 0..n {
                 let mut v = 0.0;
                 for k in 0..m {
-                    v += st.jac[(k, r)] * out.alpha[k] * st.jac[(k, c)];
+                    v += jac[k + r * m] * out.alpha[k] * jac[k + c * m];
                 }
                 st.alpha_q[(r, c)] = v + if r == c { lambda2 } else { 0.0 };
             }
@@ -1763,6 +1772,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
     fn remember(
         &self,
         st: &mut StateCore<K, I, M>,
+        jac: &[f64],
         v: &mut VecsMut<'_>,
         pv: &ParamVecs<'_>,
         input: &TickInput<'_>,
@@ -1785,7 +1795,7 @@ impl<K: Kinematics, I: NominalInertia, M: TorqueModel> Umc<K, I, M> {
         if lit {
             v.u_prev[..n].copy_from_slice(tmp);
         } else if applied {
-            mat_vec_impl(st.jac.as_slice(), m, n, tmp, &mut v.u_prev[..m]);
+            mat_vec_impl(jac, m, n, tmp, &mut v.u_prev[..m]);
         } else {
             v.u_prev[..m].copy_from_slice(&out.xdd_des[..m]);
         }
