@@ -1909,6 +1909,20 @@ mod tests {
 
     type Case = ([Vec<f64>; 8], bool, f64, Option<usize>);
 
+    /// A controller on `n` joints in joint space with a diagonal inertia of 0.5 kg·m², and the
+    /// RFOB (300 rad/s) instead of the force input if `rfob`.
+    fn joint_space(n: usize, mut p: UmcParams, rfob: bool) -> Umc<JointSpace, ConstantInertia> {
+        if rfob {
+            p.force_source = ForceSource::ReactionObserver { bandwidth: 300.0 };
+        }
+        Umc::new(
+            JointSpace { dof: n },
+            ConstantInertia::diagonal(&vec![0.5; n]),
+            p,
+        )
+        .unwrap()
+    }
+
     /// Every faulty input `check` names, and the good one, in a shape of the size-specialised
     /// tick (2 joints) and one of the variable-size body (4 joints), with either force source:
     /// `input_ok` accepts exactly what `check` accepts, and `step` returns `check`'s error.
@@ -1917,16 +1931,7 @@ mod tests {
         let bad = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.0, -1.0, 1.0];
         for n in [2, 4] {
             for rfob in [false, true] {
-                let mut p = UmcParams::new(n, n);
-                if rfob {
-                    p.force_source = ForceSource::ReactionObserver { bandwidth: 300.0 };
-                }
-                let umc = Umc::new(
-                    JointSpace { dof: n },
-                    ConstantInertia::diagonal(&vec![0.5; n]),
-                    p,
-                )
-                .unwrap();
+                let umc = joint_space(n, UmcParams::new(n, n), rfob);
                 let mut state = umc.new_state();
                 let good = [
                     vec![0.1; n],
@@ -2062,15 +2067,7 @@ mod tests {
             p.stiffness.release_bandwidth = 20.0;
             p.stiffness.damping_velocity_bandwidth = Some(300.0);
             p.velocity_source = VelocitySource::FilteredDifference { bandwidth: 400.0 };
-            if rfob {
-                p.force_source = ForceSource::ReactionObserver { bandwidth: 300.0 };
-            }
-            let umc = Umc::new(
-                JointSpace { dof: n },
-                ConstantInertia::diagonal(&vec![0.5; n]),
-                p,
-            )
-            .unwrap();
+            let umc = joint_space(n, p, rfob);
             let (mut kept, mut fresh) = (umc.new_state(), umc.new_state());
             let (mut out_kept, mut out_fresh) = (umc.new_output(), umc.new_output());
             let periods = [200e-6, 200e-6, 300e-6, 100e-6, 200e-6, 250e-6];

@@ -88,7 +88,7 @@ fn a_resized_inertia_is_an_error_in_the_tick() {
     }
 }
 
-/// Joint-space kinematics that hands back a Jacobian resized to `rows × 2` from its call
+/// [`JointSpace`] kinematics that hands back a Jacobian resized to `rows × 2` from its call
 /// `from` on.
 struct ResizingJacobian {
     rows: usize,
@@ -108,15 +108,14 @@ impl ucm_core::Kinematics for ResizingJacobian {
         x: &mut [f64],
         jacobian: &mut DMatrix<f64>,
     ) -> Result<(), ucm_core::KinematicsFault> {
-        x.copy_from_slice(q);
         let left = self.from.get();
         if left == 0 {
+            x.copy_from_slice(q);
             *jacobian = DMatrix::zeros(self.rows, 2);
-        } else {
-            self.from.set(left - 1);
-            jacobian.fill_with_identity();
+            return Ok(());
         }
-        Ok(())
+        self.from.set(left - 1);
+        ucm_core::Kinematics::forward(&JointSpace { dof: 2 }, &mut (), q, x, jacobian)
     }
 }
 
