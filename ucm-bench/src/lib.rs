@@ -595,6 +595,190 @@ pub fn exp1_realtime_factor(runs: usize) -> f64 {
     factors[factors.len() / 2]
 }
 
+/// One tick's [`Observation`](ucm_robots::sim::Observation), owned.
+#[derive(Clone, Debug)]
+struct OwnedObservation {
+    t: f64,
+    dt: f64,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    force: Option<Vec<f64>>,
+    x_ref: Vec<f64>,
+    xd_ref: Vec<f64>,
+    xdd_ref: Vec<f64>,
+    f_pos: Vec<f64>,
+    f_neg: Vec<f64>,
+}
+
+impl OwnedObservation {
+    fn of(o: &ucm_robots::sim::Observation<'_>) -> Self {
+        Self {
+            t: o.t,
+            dt: o.dt,
+            q: o.q.to_vec(),
+            qd: o.qd.to_vec(),
+            force: o.force.map(<[f64]>::to_vec),
+            x_ref: o.x_ref.to_vec(),
+            xd_ref: o.xd_ref.to_vec(),
+            xdd_ref: o.xdd_ref.to_vec(),
+            f_pos: o.f_pos.to_vec(),
+            f_neg: o.f_neg.to_vec(),
+        }
+    }
+
+    fn view(&self) -> ucm_robots::sim::Observation<'_> {
+        ucm_robots::sim::Observation {
+            t: self.t,
+            dt: self.dt,
+            q: &self.q,
+            qd: &self.qd,
+            force: self.force.as_deref(),
+            x_ref: &self.x_ref,
+            xd_ref: &self.xd_ref,
+            xdd_ref: &self.xdd_ref,
+            f_pos: &self.f_pos,
+            f_neg: &self.f_neg,
+        }
+    }
+}
+
+/// A controller in the loop that keeps every observation it is given and every torque it
+/// writes (set-up only: it allocates).
+struct Recording<C> {
+    inner: C,
+    observations: Vec<OwnedObservation>,
+    torques: Vec<Vec<f64>>,
+}
+
+impl<C: ucm_robots::sim::TaskController> ucm_robots::sim::TaskController for Recording<C> {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn step(
+        &mut self,
+        obs: &ucm_robots::sim::Observation<'_>,
+        torque: &mut [f64],
+    ) -> ucm_robots::sim::StepInfo {
+        self.observations.push(OwnedObservation::of(obs));
+        let info = self.inner.step(obs, torque);
+        self.torques.push(torque.to_vec());
+        info
+    }
+    fn wants_force(&self) -> bool {
+        self.inner.wants_force()
+    }
+    fn supervised(&self) -> bool {
+        self.inner.supervised()
+    }
+    fn resume(&mut self) -> Option<ucm_core::Fault> {
+        self.inner.resume()
+    }
+}
+
+/// Exp-1's controller alone: the supervised UMC of one Exp-1 run (default options), replayed
+/// tick by tick on the observations it was given in that run, with no plant, sensor,
+/// reference or recording around it.
+///
+/// A fresh controller replaying the same observations computes the same torques, bit for bit
+/// ([`Exp1ControllerReplay::replay`] returns them); the set-up run recorded them.
+pub struct Exp1ControllerReplay {
+    scenario: ucm_robots::scenario::Scenario,
+    opts: ucm_robots::scenario::ScenarioOptions,
+    observations: Vec<OwnedObservation>,
+    torques: Vec<Vec<f64>>,
+    simulated_s: f64,
+}
+
+impl Exp1ControllerReplay {
+    /// Runs Exp-1 once with its default options, recording the controller's observations and
+    /// torques.
+    pub fn new() -> Result<Self, ucm_robots::scenario::SimError> {
+        use ucm_robots::scenario::{Scenario, ScenarioOptions, run_with, scenario_controller};
+        let scenario = Scenario::exp1();
+        let opts = ScenarioOptions::default();
+        let (ctrl, torque_limit) = scenario_controller(&scenario, &opts)?;
+        let mut rec = Recording {
+            inner: ctrl,
+            observations: Vec::new(),
+            torques: Vec::new(),
+        };
+        let run = run_with(&scenario, &opts, &mut rec, &torque_limit)?;
+        let simulated_s = run.time.last().copied().unwrap_or(0.0) + opts.dt;
+        Ok(Self {
+            scenario,
+            opts,
+            observations: rec.observations,
+            torques: rec.torques,
+            simulated_s,
+        })
+    }
+
+    /// Controller ticks in the run.
+    pub fn ticks(&self) -> usize {
+        self.observations.len()
+    }
+
+    /// Simulated time of the run, s.
+    pub fn simulated_s(&self) -> f64 {
+        self.simulated_s
+    }
+
+    /// The torques the controller wrote in the recorded run, one per tick, N·m.
+    pub fn recorded_torques(&self) -> &[Vec<f64>] {
+        &self.torques
+    }
+
+    /// Replays every tick through a fresh controller; returns the wall time of the ticks alone
+    /// (the controller's construction is not timed), s, and the last tick's torque.
+    pub fn replay_timed(&self) -> Result<(f64, Vec<f64>), ucm_robots::scenario::SimError> {
+        use ucm_robots::sim::TaskController;
+        let (mut ctrl, torque_limit) =
+            ucm_robots::scenario::scenario_controller(&self.scenario, &self.opts)?;
+        let mut torque = vec![0.0; torque_limit.len()];
+        let start = Instant::now();
+        for o in &self.observations {
+            std::hint::black_box(ctrl.step(&o.view(), &mut torque));
+        }
+        let elapsed = start.elapsed().as_secs_f64();
+        Ok((elapsed, torque))
+    }
+
+    /// Replays every tick through a fresh controller and returns every torque, N·m.
+    pub fn replay(&self) -> Result<Vec<Vec<f64>>, ucm_robots::scenario::SimError> {
+        use ucm_robots::sim::TaskController;
+        let (mut ctrl, torque_limit) =
+            ucm_robots::scenario::scenario_controller(&self.scenario, &self.opts)?;
+        let mut torque = vec![0.0; torque_limit.len()];
+        Ok(self
+            .observations
+            .iter()
+            .map(|o| {
+                ctrl.step(&o.view(), &mut torque);
+                torque.clone()
+            })
+            .collect())
+    }
+}
+
+/// Simulated seconds per wall-clock second of Exp-1's controller alone (the median of `runs`
+/// replays, [`Exp1ControllerReplay`]): the real-time factor Exp-1 would have if the plant,
+/// sensors, reference and recording cost nothing, an upper bound on
+/// [`exp1_realtime_factor`]. `NaN` if Exp-1 fails to run.
+pub fn exp1_controller_realtime_factor(runs: usize) -> f64 {
+    let Ok(replay) = Exp1ControllerReplay::new() else {
+        return f64::NAN;
+    };
+    let mut factors: Vec<f64> = (0..runs.max(1))
+        .filter_map(|_| replay.replay_timed().ok())
+        .map(|(elapsed, _)| replay.simulated_s() / elapsed)
+        .collect();
+    if factors.is_empty() {
+        return f64::NAN;
+    }
+    factors.sort_by(f64::total_cmp);
+    factors[factors.len() / 2]
+}
+
 /// Median time per iteration, ns: `warmup` iterations, then `batches` batches of `per_batch`.
 pub fn median_ns(w: &mut dyn Workload, warmup: usize, batches: usize, per_batch: usize) -> f64 {
     let mut k = 0;
@@ -649,6 +833,10 @@ pub struct Report {
     pub k_fk_jacobian_ns: f64,
     /// Simulated seconds per wall-clock second for Exp-1.
     pub exp1_realtime_factor: f64,
+    /// Simulated seconds per wall-clock second of Exp-1's controller alone (its ticks replayed
+    /// on their recorded observations, [`Exp1ControllerReplay`]): the bound the controller
+    /// puts on `exp1_realtime_factor`.
+    pub exp1_controller_realtime_factor: f64,
     /// Largest heap allocation count per tick over the tick configurations (`None` without a
     /// counting allocator).
     pub allocations_per_tick: Option<f64>,
@@ -690,6 +878,7 @@ pub fn quick() -> Report {
         panda_fk_jacobian_ns: median_ns(&mut fkj, RANDOM_STATES, batches, RANDOM_STATES),
         k_fk_jacobian_ns: median_ns(&mut theirs, warmup, batches / 3, per / 4),
         exp1_realtime_factor: exp1_realtime_factor(3),
+        exp1_controller_realtime_factor: exp1_controller_realtime_factor(5),
         allocations_per_tick,
     };
     std::hint::black_box((ours.sink, theirs.sink, crba.sink, rnea.sink, fkj.sink));

@@ -61,6 +61,12 @@ pub fn run(a: &Args) -> Result<(), CliError> {
                 ">= 100",
             ),
             (
+                "Exp-1, its controller alone",
+                r.exp1_controller_realtime_factor,
+                "x",
+                "",
+            ),
+            (
                 "allocations per tick (max)",
                 r.allocations_per_tick.unwrap_or(f64::NAN),
                 "",

@@ -97,7 +97,11 @@ fn bench_json_has_the_keys() {
         "panda_tick_model_inertia_ns",
         "urdf_fk_jacobian_ns",
         "k_fk_jacobian_ns",
+        "panda_crba_ns",
+        "panda_rnea_ns",
+        "panda_fk_jacobian_ns",
         "exp1_realtime_factor",
+        "exp1_controller_realtime_factor",
         "allocations_per_tick",
     ] {
         assert!(v[key].is_number(), "{key}: {out}");

@@ -408,17 +408,26 @@ pub mod bounds {
 /// `opts.supervisor` is [`Supervision::Off`], and fills a [`RunRecord`] with columns, metrics
 /// and the supervisor's faults.
 pub fn run_scenario(scenario: &Scenario, opts: &ScenarioOptions) -> Result<RunRecord, SimError> {
+    let (mut ctrl, torque_limit) = scenario_controller(scenario, opts)?;
+    run_with(scenario, opts, &mut ctrl, &torque_limit)
+}
+
+/// The controller [`run_scenario`] runs `scenario` with, and the drive's torque limit per
+/// joint, N·m: the UMC with the scenario's parameters for `opts` (nominal inertia and friction
+/// scaled by `opts.inertia_scale`, `opts.friction_scale`), under `ucm_core::Supervisor` unless
+/// `opts.supervisor` is [`Supervision::Off`].
+pub fn scenario_controller(
+    scenario: &Scenario,
+    opts: &ScenarioOptions,
+) -> Result<(UmcController, Vec<f64>), SimError> {
     let plant = PantographPlant::new(scenario.plant);
     let params = scenario.controller_params(opts, &plant);
     let limits = opts.supervisor.limits(scenario.safety_limits());
-    let mut ctrl = UmcController::with_friction_scale(
-        plant,
-        opts.inertia_scale,
-        opts.friction_scale,
-        params.clone(),
-    )?
-    .supervised(limits)?;
-    run_with(scenario, opts, &mut ctrl, &params.torque_limit)
+    let torque_limit = params.torque_limit.clone();
+    let ctrl =
+        UmcController::with_friction_scale(plant, opts.inertia_scale, opts.friction_scale, params)?
+            .supervised(limits)?;
+    Ok((ctrl, torque_limit))
 }
 
 /// Runs `scenario` with any controller; `torque_limit` (N·m per joint) saturates the drive.
