@@ -728,9 +728,13 @@ impl Exp1ControllerReplay {
         &self.torques
     }
 
-    /// Replays every tick through a fresh controller; returns the wall time of the ticks alone
-    /// (the controller's construction is not timed), s, and the last tick's torque.
-    pub fn replay_timed(&self) -> Result<(f64, Vec<f64>), ucm_robots::scenario::SimError> {
+    /// Replays every tick through a fresh controller, handing each tick's torque (N·m) to
+    /// `each`; returns the wall time of the ticks, s (the controller's construction is not
+    /// timed).
+    fn run_replay(
+        &self,
+        mut each: impl FnMut(&[f64]),
+    ) -> Result<f64, ucm_robots::scenario::SimError> {
         use ucm_robots::sim::TaskController;
         let (mut ctrl, torque_limit) =
             ucm_robots::scenario::scenario_controller(&self.scenario, &self.opts)?;
@@ -738,25 +742,23 @@ impl Exp1ControllerReplay {
         let start = Instant::now();
         for o in &self.observations {
             std::hint::black_box(ctrl.step(&o.view(), &mut torque));
+            each(&torque);
         }
-        let elapsed = start.elapsed().as_secs_f64();
-        Ok((elapsed, torque))
+        Ok(start.elapsed().as_secs_f64())
     }
 
-    /// Replays every tick through a fresh controller and returns every torque, N·m.
+    /// Replays every tick through a fresh controller; returns the wall time of the ticks
+    /// alone, s.
+    pub fn replay_timed(&self) -> Result<f64, ucm_robots::scenario::SimError> {
+        self.run_replay(|_| {})
+    }
+
+    /// Replays every tick through a fresh controller, as [`Exp1ControllerReplay::replay_timed`]
+    /// does, and returns every torque, N·m.
     pub fn replay(&self) -> Result<Vec<Vec<f64>>, ucm_robots::scenario::SimError> {
-        use ucm_robots::sim::TaskController;
-        let (mut ctrl, torque_limit) =
-            ucm_robots::scenario::scenario_controller(&self.scenario, &self.opts)?;
-        let mut torque = vec![0.0; torque_limit.len()];
-        Ok(self
-            .observations
-            .iter()
-            .map(|o| {
-                ctrl.step(&o.view(), &mut torque);
-                torque.clone()
-            })
-            .collect())
+        let mut torques = Vec::with_capacity(self.observations.len());
+        self.run_replay(|t| torques.push(t.to_vec()))?;
+        Ok(torques)
     }
 }
 
@@ -770,7 +772,7 @@ pub fn exp1_controller_realtime_factor(runs: usize) -> f64 {
     };
     let mut factors: Vec<f64> = (0..runs.max(1))
         .filter_map(|_| replay.replay_timed().ok())
-        .map(|(elapsed, _)| replay.simulated_s() / elapsed)
+        .map(|elapsed| replay.simulated_s() / elapsed)
         .collect();
     if factors.is_empty() {
         return f64::NAN;
