@@ -591,8 +591,13 @@ pub fn exp1_realtime_factor(runs: usize) -> f64 {
             simulated / start.elapsed().as_secs_f64()
         })
         .collect();
-    factors.sort_by(f64::total_cmp);
-    factors[factors.len() / 2]
+    median(&mut factors)
+}
+
+/// The median of `values` (the upper one of an even count), `NaN` if there are none.
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    values.get(values.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
 /// One tick's [`Observation`](ucm_robots::sim::Observation), owned.
@@ -774,14 +779,11 @@ pub fn exp1_controller_realtime_factor(runs: usize) -> f64 {
         .filter_map(|_| replay.replay_timed().ok())
         .map(|elapsed| replay.simulated_s() / elapsed)
         .collect();
-    if factors.is_empty() {
-        return f64::NAN;
-    }
-    factors.sort_by(f64::total_cmp);
-    factors[factors.len() / 2]
+    median(&mut factors)
 }
 
-/// Median time per iteration, ns: `warmup` iterations, then `batches` batches of `per_batch`.
+/// Median time per iteration, ns: `warmup` iterations, then `batches` batches of `per_batch`
+/// (`NaN` if `batches` is 0).
 pub fn median_ns(w: &mut dyn Workload, warmup: usize, batches: usize, per_batch: usize) -> f64 {
     let mut k = 0;
     for _ in 0..warmup {
@@ -797,8 +799,7 @@ pub fn median_ns(w: &mut dyn Workload, warmup: usize, batches: usize, per_batch:
         }
         times.push(start.elapsed().as_nanos() as f64 / per_batch as f64);
     }
-    times.sort_by(f64::total_cmp);
-    times[times.len() / 2]
+    median(&mut times)
 }
 
 /// Heap allocations on this thread over `iterations` runs of `w` (after one unmeasured run),

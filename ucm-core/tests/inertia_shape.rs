@@ -25,6 +25,15 @@ impl NominalInertia for Resizing {
     }
 }
 
+/// The UMC in joint space over two joints with the [`Resizing`] inertia.
+fn resizing_umc(rows: usize, from: usize) -> Result<Umc<JointSpace, Resizing>, ParamError> {
+    Umc::new(
+        JointSpace { dof: 2 },
+        Resizing { rows, from },
+        UmcParams::new(2, 2),
+    )
+}
+
 fn input(dt: f64) -> TickInput<'static> {
     TickInput {
         q: &[0.1, 0.2],
@@ -42,13 +51,8 @@ fn input(dt: f64) -> TickInput<'static> {
 #[test]
 fn a_resized_inertia_is_an_error_at_construction() {
     for rows in [0, 1, 3] {
-        let r = Umc::new(
-            JointSpace { dof: 2 },
-            Resizing { rows, from: 0 },
-            UmcParams::new(2, 2),
-        );
         assert_eq!(
-            r.err(),
+            resizing_umc(rows, 0).err(),
             Some(ParamError::InertiaShape {
                 rows,
                 cols: rows,
@@ -62,12 +66,7 @@ fn a_resized_inertia_is_an_error_at_construction() {
 fn a_resized_inertia_is_an_error_in_the_tick() {
     for rows in [0, 1, 3] {
         // Construction's call is the plug-in's first (its own scratch); the state's is new.
-        let umc = Umc::new(
-            JointSpace { dof: 2 },
-            Resizing { rows, from: 3 },
-            UmcParams::new(2, 2),
-        )
-        .unwrap();
+        let umc = resizing_umc(rows, 3).unwrap();
         let mut state = umc.new_state();
         let mut out = umc.new_output();
         for k in 0..3 {
